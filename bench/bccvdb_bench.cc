@@ -40,7 +40,6 @@
 #include <bccvdb/Synthetic.h>
 
 #include <openvdb/openvdb.h>
-#include <openvdb/tools/Count.h>
 #include <openvdb/tools/LevelSetSphere.h>
 #include <openvdb/tools/VolumeToMesh.h>
 
@@ -60,6 +59,7 @@
 #include <filesystem>
 #include <fstream>
 #include <functional>
+#include <limits>
 #include <map>
 #include <memory>
 #include <new>
@@ -510,8 +510,11 @@ void workloadReal(const Settings& s)
     const openvdb::CoordBBox pb = bcc->activeIndexBBox(Lattice::Primary);
     const std::string bdims = std::to_string(pb.dim().x()) + "x" + std::to_string(pb.dim().y()) + "x" +
                               std::to_string(2 * pb.dim().z());
-    const auto range = openvdb::tools::minMax(cart->tree());
-    const float lo = range.min(), hi = range.max();
+    float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
+    for (auto it = cart->cbeginValueOn(); it; ++it) {
+        lo = std::min(lo, *it);
+        hi = std::max(hi, *it);
+    }
     std::printf("\n[W3] %s: Cartesian %s, Kaiser-resampled BCC %s (%llu samples), values [%g, %g], "
                 "read and resampled in %.1f s\n",
         name.c_str(), cdims.c_str(), bdims.c_str(), (unsigned long long)bcc->activeSampleCount(), lo,
@@ -550,6 +553,8 @@ void workloadScaling(const Settings& s, const std::vector<int>& radii)
     Settings sc = s;
     sc.oneThread = false;
     sc.mc = false;
+    // mt and mmh bracket the BCC methods; mmo would add a minute at r = 800.
+    sc.methods.erase(std::remove(sc.methods.begin(), sc.methods.end(), Method::MMO), sc.methods.end());
     std::map<std::string, std::vector<double>> times, tris, samples;
     std::vector<std::string> order;
     for (int radius : radii) {

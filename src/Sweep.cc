@@ -37,8 +37,7 @@ SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Meth
     }
     const MethodCells& mc = methodCells(method);
     const std::vector<PreparedCell> cells = prepareCells(mc);
-    const BlockScan<TreeT> scan(primaryTree, secondaryTree);
-    const std::vector<Coord>& candidates = scan.candidates;
+    using Accessor = typename BlockScan<TreeT>::Accessor;
     const size_t K = isos.size();
     // First isovalue index strictly above v: the isovalues for which a vertex of value v is
     // "above" (value >= iso) end there.
@@ -46,15 +45,15 @@ SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Meth
         return size_t(std::upper_bound(isos.begin(), isos.end(), v) - isos.begin());
     };
 
-    auto body = [&](const tbb::blocked_range<size_t>& range, Histogram h) {
+    auto body = [&](const BlockScan<TreeT>& scan, const tbb::blocked_range<size_t>& range, Histogram h) {
         std::vector<float> values(2 * kWinVoxels);
         std::vector<std::uint8_t> active(2 * kWinVoxels);
+        Accessor acc[2] = {Accessor(primaryTree), Accessor(secondaryTree ? *secondaryTree : primaryTree)};
         for (size_t b = range.begin(); b < range.end(); ++b) {
-            const Coord origin = candidates[b];
-            const ValueRange vr = scan.neighbourhoodRange(origin);
+            const ValueRange vr = scan.neighbourhoodRange(b, acc);
             // The block can only matter for isovalues in (lo, hi]; skip it if there are none.
             if (firstAbove(vr.lo) >= firstAbove(vr.hi)) continue;
-            scan.gather(origin, values.data(), active.data());
+            scan.gather(b, acc, values.data(), active.data());
             std::pair<double, unsigned> sorted[9];
             for (int x = 0; x < kBlock; ++x) {
                 for (int y = 0; y < kBlock; ++y) {
@@ -111,8 +110,11 @@ SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Meth
 
     Histogram total(K);
     auto run = [&] {
-        total = tbb::parallel_reduce(tbb::blocked_range<size_t>(0, candidates.size(), 4),
-            Histogram(K), body, [](Histogram a, const Histogram& b) {
+        // Every pass, the scan's included, runs in the caller's arena.
+        const BlockScan<TreeT> scan(primaryTree, secondaryTree);
+        total = tbb::parallel_reduce(tbb::blocked_range<size_t>(0, scan.size(), 4), Histogram(K),
+            [&](const tbb::blocked_range<size_t>& range, Histogram h) { return body(scan, range, std::move(h)); },
+            [](Histogram a, const Histogram& b) {
                 a.join(b);
                 return a;
             });
