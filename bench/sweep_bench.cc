@@ -69,7 +69,8 @@ std::vector<double> quartileIsovalues(const SweepCounts& counts)
     return {withSurface[n / 4], withSurface[n / 2], withSurface[(3 * n) / 4]};
 }
 
-void benchVolume(const Volume& v, int runs, std::vector<double>& mmhRatios, std::vector<double>& allRatios)
+void benchVolume(const Volume& v, int runs, std::vector<double>& mmhRatios, std::vector<double>& allRatios,
+    std::vector<double>& meshEverySpeedups)
 {
     const std::vector<double> isos = byteIsovalues();
     const SweepCounts mmhCounts = sweepIsovalues(v.bcc, Method::MMH, isos);
@@ -105,6 +106,17 @@ void benchVolume(const Volume& v, int runs, std::vector<double>& mmhRatios, std:
         if (m == Method::MMH) mmhRatios.push_back(sweep / unit);
     }
     allRatios.push_back(allSweeps / unit);
+    // What the sweep replaces: one mmh extraction at every isovalue (timed once each).
+    double perIsovalue = 0.0;
+    for (double iso : isos) {
+        const auto t0 = std::chrono::steady_clock::now();
+        (void)extractIsosurface(v.bcc, iso, Method::MMH);
+        perIsovalue += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count();
+    }
+    const double mmhSweep = mmhRatios.back() * unit;
+    std::printf("%-8s mmh extracted at all %zu isovalues: %.1f ms, %.1f× the mmh sweep\n", v.name.c_str(),
+        isos.size(), perIsovalue, perIsovalue / mmhSweep);
+    meshEverySpeedups.push_back(perIsovalue / mmhSweep);
     std::printf("%-8s all  %10.1f %43s %9.2f   (the whole -paper sweep of this volume, one convention)\n",
         v.name.c_str(), allSweeps, "", allSweeps / unit);
 }
@@ -145,13 +157,15 @@ int main(int argc, char** argv)
                 "method's extraction, 'mmh' = mmh's extraction (the target's unit)\n\n");
     std::printf("%-8s %-4s %10s %10s %10s %10s %9s %9s\n", "volume", "meth", "sweep", "ext q1", "ext q2",
         "ext q3", "/own", "/mmh");
-    std::vector<double> mmhRatios, allRatios;
-    for (const Volume& v : volumes) benchVolume(v, runs, mmhRatios, allRatios);
+    std::vector<double> mmhRatios, allRatios, meshEverySpeedups;
+    for (const Volume& v : volumes) benchVolume(v, runs, mmhRatios, allRatios, meshEverySpeedups);
     if (!mmhRatios.empty()) {
         std::printf("\nmmh sweep / one mmh extraction: median %.2f, max %.2f over %zu volumes (target <= 3)\n",
             median(mmhRatios), *std::max_element(mmhRatios.begin(), mmhRatios.end()), mmhRatios.size());
         std::printf("all five sweeps of a volume / one mmh extraction: median %.2f, max %.2f\n", median(allRatios),
             *std::max_element(allRatios.begin(), allRatios.end()));
+        std::printf("mmh at every isovalue / the mmh sweep: median %.1f×, min %.1f×\n", median(meshEverySpeedups),
+            *std::min_element(meshEverySpeedups.begin(), meshEverySpeedups.end()));
     }
     return 0;
 }

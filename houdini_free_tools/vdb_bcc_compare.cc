@@ -1,17 +1,429 @@
-// vdb_bcc_compare.cc: the -compare action (placeholder until the comparison lands).
+// vdb_bcc_compare.cc: the -compare action: OpenVDB's volumeToMesh on the Cartesian grid against
+// bccvdb's methods on the BCC equivalent (resampled when the volume has only one of the two),
+// timed side by side in one run, with the geometric error of every mesh where the true surface
+// is known: an analytic generator (Marschner–Lobb, a level-set sphere about the origin, found by
+// checking the samples against their formulas) or a reference mesh (ref=mesh.ply).
 #include "vdb_bcc_actions.h"
+
+#include <bccvdb/Extract.h>
+#include <bccvdb/MeshError.h>
+#include <bccvdb/MeshIO.h>
+#include <bccvdb/MeshTopology.h>
+#include <bccvdb/Resample.h>
+#include <bccvdb/Synthetic.h>
+
+#include <malloc.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cmath>
+#include <cstdio>
+#include <fstream>
+#include <functional>
+#include <iomanip>
+#include <iostream>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <string>
+#include <thread>
+#include <vector>
 
 namespace bccvdb {
 namespace tool {
 
-std::vector<std::pair<std::string, std::string>> compareOptions()
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point t0)
 {
-    return {{"iso", "isovalue"}, {"methods", "comma-separated methods (mc,mt,mmo,mmh)"}};
+    return std::chrono::duration<double>(Clock::now() - t0).count();
 }
 
-void actionCompare(const Action&, ToolState&)
+double median(std::vector<double> v)
 {
-    throw UsageError("-compare is not implemented yet");
+    if (v.empty()) return 0.0;
+    std::sort(v.begin(), v.end());
+    const size_t n = v.size();
+    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
+}
+
+long long statusKiB(const char* field)
+{
+    std::ifstream in("/proc/self/status");
+    std::string line;
+    const size_t len = std::string(field).size();
+    while (std::getline(in, line)) {
+        if (line.compare(0, len, field) == 0) return std::atoll(line.c_str() + len + 1);
+    }
+    return -1;
+}
+
+/// Peak RSS growth of @a fn in MiB (VmHWM after resetting it through /proc/self/clear_refs),
+/// or a negative number where the kernel does not offer that.
+double rssPeakMiB(const std::function<void()>& fn)
+{
+    malloc_trim(0);
+    bool reset = false;
+    {
+        std::ofstream f("/proc/self/clear_refs");
+        if (f) {
+            f << "5";
+            f.close();
+            reset = bool(f);
+        }
+    }
+    const long long before = statusKiB("VmRSS:");
+    fn();
+    const long long peak = statusKiB("VmHWM:");
+    return reset && before >= 0 && peak >= 0 ? double(peak - before) / 1024.0 : -1.0;
+}
+
+template<typename TreeT>
+std::uint64_t leafBytes(const TreeT& tree)
+{
+    using LeafT = typename TreeT::LeafNodeType;
+    return tree.leafCount() *
+           (LeafT::SIZE * sizeof(typename TreeT::ValueType) + sizeof(typename LeafT::NodeMaskType));
+}
+
+std::uint64_t meshBytes(const PolygonMesh& m)
+{
+    return m.points.size() * sizeof(openvdb::Vec3s) + m.triangles.size() * sizeof(openvdb::Vec3I) +
+           m.quads.size() * sizeof(openvdb::Vec4I);
+}
+
+/// The mesh with every face's winding reversed.
+PolygonMesh flipped(const PolygonMesh& m)
+{
+    PolygonMesh out = m;
+    for (openvdb::Vec3I& t : out.triangles) std::swap(t[1], t[2]);
+    for (openvdb::Vec4I& q : out.quads) std::swap(q[1], q[3]);
+    return out;
+}
+
+/// One mesher in the comparison.
+struct Row {
+    std::string label;
+    bool bcc = false; ///< meshes the BCC volume (else the Cartesian grid)
+    bool reference = false;
+    std::uint64_t inputBytes = 0;
+    std::function<PolygonMesh(int threads)> run;
+    std::vector<double> t1, tn;
+    double rssMiB = -1.0;
+    PolygonMesh mesh;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Which analytic surface, if any, the volume samples.
+
+/// Up to @a want active samples of a grid, evenly spread, as (world position, value).
+std::vector<std::pair<openvdb::Vec3d, float>> someSamples(const openvdb::FloatGrid& g, size_t want)
+{
+    std::vector<std::pair<openvdb::Vec3d, float>> out;
+    const openvdb::Index64 n = g.activeVoxelCount();
+    if (n == 0) return out;
+    const openvdb::Index64 stride = std::max<openvdb::Index64>(1, n / want);
+    openvdb::Index64 k = 0;
+    for (auto it = g.cbeginValueOn(); it; ++it) {
+        if (!it.isVoxelValue()) continue;
+        if (k++ % stride == 0) out.emplace_back(g.indexToWorld(it.getCoord()), *it);
+    }
+    return out;
+}
+
+std::optional<AnalyticSurface> detectSurface(const ToolVolume& v, double iso)
+{
+    const openvdb::FloatGrid* g = v.cartesian ? v.cartesian.get() : (v.bcc ? &v.bcc->primary() : nullptr);
+    if (!g) return std::nullopt;
+    const auto samples = someSamples(*g, 4000);
+    if (samples.size() < 8) return std::nullopt;
+    // Marschner–Lobb, as -ml samples it (float, or round(255·ρ) for 8-bit volumes).
+    bool ml = true, ml8 = true;
+    for (const auto& s : samples) {
+        const double rho = marschnerLobb(s.first);
+        if (std::abs(double(s.second) - rho) > 1e-6) ml = false;
+        if (double(s.second) != std::round(255.0 * rho)) ml8 = false;
+        if (!ml && !ml8) break;
+    }
+    if (ml) return marschnerLobbSurface(iso);
+    if (ml8) {
+        AnalyticSurface s = marschnerLobbSurface(iso / 255.0);
+        s.name += " (8-bit samples round(255 rho), isovalue / 255)";
+        return s;
+    }
+    // A signed-distance sphere about the origin, as -sphere makes it: |p| − d is the radius.
+    double lo = 1e300, hi = -1e300, sum = 0.0;
+    for (const auto& s : samples) {
+        const double r = s.first.length() - double(s.second);
+        lo = std::min(lo, r);
+        hi = std::max(hi, r);
+        sum += r;
+    }
+    const double r = sum / double(samples.size());
+    if (r > 0.0 && hi - lo <= 1e-4 * std::max(1.0, r)) {
+        return sphereSurface(openvdb::Vec3d(0.0), r);
+    }
+    return std::nullopt;
+}
+
+std::vector<Method> methodsOption(const Action& a)
+{
+    std::vector<Method> out;
+    std::stringstream ss(a.get("methods", "mc,mt,mmo,mmh"));
+    std::string name;
+    while (std::getline(ss, name, ',')) {
+        if (name.empty()) continue;
+        Method m;
+        if (!parseMethod(name, m)) {
+            std::vector<std::string> names;
+            for (Method x : allMethods()) names.push_back(methodName(x));
+            const std::string guess = closestMatch(name, names);
+            throw UsageError("-compare: unknown method '" + name + "'" +
+                             (guess.empty() ? "" : "; did you mean '" + guess + "'?") +
+                             " (mc, mt, mo, mo3b, moavg, mmo, mmh)");
+        }
+        out.push_back(m);
+    }
+    if (out.empty()) throw UsageError("-compare: methods= names no method");
+    return out;
+}
+
+void printTiming(const std::vector<Row>& rows, int reps, int threads)
+{
+    const Row* ref = nullptr;
+    for (const Row& r : rows) {
+        if (r.reference) ref = &r;
+    }
+    std::printf("%-13s %9s %9s %6s %6s %6s %10s %9s %8s %6s %8s %8s %7s\n", "method", "t1 ms",
+        ("t" + std::to_string(threads) + " ms").c_str(), "spdup", "r1", ("r" + std::to_string(threads)).c_str(),
+        "triangles", "points", "rss MiB", "mem r", "out MiB", "in MiB", "GB/s");
+    for (const Row& r : rows) {
+        const double t1 = median(r.t1), tn = median(r.tn);
+        const double r1 = ref ? t1 / median(ref->t1) : 0.0, rn = ref ? tn / median(ref->tn) : 0.0;
+        const double rm = ref && ref->rssMiB > 0 && r.rssMiB >= 0 ? r.rssMiB / ref->rssMiB : 0.0;
+        std::printf("%-13s %9.1f %9.1f %6.2f %6.2f %6.2f %10llu %9llu %8.1f %6.2f %8.1f %8.1f %7.2f\n",
+            r.label.c_str(), 1e3 * t1, 1e3 * tn, t1 / tn, r1, rn,
+            (unsigned long long)r.mesh.triangleCount(), (unsigned long long)r.mesh.points.size(), r.rssMiB, rm,
+            double(meshBytes(r.mesh)) / (1 << 20), double(r.inputBytes) / (1 << 20),
+            double(r.inputBytes) / tn * 1e-9);
+    }
+    std::printf("(median of %d runs after a warm-up; r = time over volumeToMesh's at the same thread count;\n"
+                " rss = growth of the peak resident set during one run at %d threads, output included;\n"
+                " in = leaf bytes of the grids read; GB/s = in / t%d)\n",
+        reps, threads, threads);
+}
+
+} // namespace
+
+std::vector<std::pair<std::string, std::string>> compareOptions()
+{
+    return {{"iso", "isovalue (0 for level sets)"},
+        {"methods", "comma-separated methods (mc,mt,mmo,mmh)"},
+        {"reps", "timed runs per mesher and thread count, after a warm-up (5)"},
+        {"threads", "the second thread count timed, beside 1 (2)"},
+        {"ref", "reference mesh (.ply or .obj) to measure the error against"},
+        {"surface", "auto | none: detect an analytic surface from the samples (auto)"},
+        {"normals", "face | mesh | gradient: normals written with out= (gradient)"},
+        {"out", "write every mesh as OUT_<method>.ply"},
+        {"filter", "resampling filter when one lattice is missing: kaiser | linear | nearest (kaiser)"}};
+}
+
+void actionCompare(const Action& a, ToolState& state)
+{
+    ToolVolume& v = state.current("compare");
+    if (!v.cartesian && !v.bcc) throw UsageError("-compare: '" + v.name + "' holds no samples");
+    const bool levelSet = (v.cartesian && v.cartesian->getGridClass() == openvdb::GRID_LEVEL_SET) ||
+                          (v.bcc && v.bcc->primary().getGridClass() == openvdb::GRID_LEVEL_SET);
+    if (!a.has("iso") && !levelSet) throw UsageError("-compare: give the isovalue, iso=VALUE");
+    const double iso = a.getDouble("iso", 0.0);
+    const std::vector<Method> methods = methodsOption(a);
+    const int reps = a.getInt("reps", 5);
+    const int threads = a.getInt("threads", 2);
+    if (reps < 1) throw UsageError("-compare: reps must be at least 1");
+    if (threads < 1) throw UsageError("-compare: threads must be at least 1");
+    const std::string normalsKind = a.get("normals", "gradient");
+    if (normalsKind != "face" && normalsKind != "mesh" && normalsKind != "gradient") {
+        throw UsageError("-compare: normals=" + normalsKind + " is not face, mesh or gradient");
+    }
+    const std::string surfaceMode = a.get("surface", "auto");
+    if (surfaceMode != "auto" && surfaceMode != "none") {
+        throw UsageError("-compare: surface=" + surfaceMode + " is not auto or none");
+    }
+
+    // Both lattices: resample the missing one.
+    ResampleOptions ropt;
+    const std::string filter = a.get("filter", "kaiser");
+    if (filter == "linear") ropt.filter = ResampleFilter::Linear;
+    else if (filter == "nearest") ropt.filter = ResampleFilter::Nearest;
+    else if (filter != "kaiser") throw UsageError("-compare: filter=" + filter + " is not kaiser, linear or nearest");
+    ropt.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
+    if (!v.bcc) {
+        const auto t0 = Clock::now();
+        v.bcc = resampleToBcc(*v.cartesian, ropt);
+        v.bcc->setName(v.name);
+        v.bccSource = filter + " resampling";
+        std::cout << "compare " << v.name << ": resampled to BCC (" << filter << ") in " << std::fixed
+                  << std::setprecision(2) << secondsSince(t0) << " s\n";
+    } else if (!v.cartesian) {
+        const auto t0 = Clock::now();
+        v.cartesian = resampleToCartesian(*v.bcc, ropt);
+        v.cartesian->setName(v.name);
+        std::cout << "compare " << v.name << ": resampled to Cartesian (" << filter << ") in " << std::fixed
+                  << std::setprecision(2) << secondsSince(t0) << " s\n";
+    }
+    std::cout.unsetf(std::ios::fixed);
+    const openvdb::FloatGrid::ConstPtr cart = v.cartesian;
+    const BccFloatGrid& bcc = *v.bcc;
+    const double h = cart->voxelSize().x();
+
+    // The meshers.
+    std::vector<Row> rows;
+    {
+        Row r;
+        r.label = "volumeToMesh";
+        r.reference = true;
+        r.inputBytes = leafBytes(cart->tree());
+        r.run = [cart, iso](int t) { return openvdbVolumeToMesh(*cart, iso, 0.0, t); };
+        rows.push_back(std::move(r));
+    }
+    for (Method m : methods) {
+        Row r;
+        r.label = methodName(m);
+        r.bcc = isBccMethod(m);
+        r.inputBytes = r.bcc ? leafBytes(bcc.primary().tree()) + leafBytes(bcc.secondary().tree())
+                             : leafBytes(cart->tree());
+        if (r.bcc) {
+            r.run = [&bcc, iso, m](int t) {
+                ExtractionOptions o;
+                o.threads = t;
+                return extractIsosurface(bcc, iso, m, nullptr, o);
+            };
+        } else {
+            r.run = [cart, iso](int t) {
+                ExtractionOptions o;
+                o.threads = t;
+                return marchingCubes(*cart, iso, nullptr, o);
+            };
+        }
+        rows.push_back(std::move(r));
+    }
+
+    // Time them round-robin, so that a change of load hits every row alike.
+    for (Row& r : rows) r.mesh = r.run(threads); // warm-up; the mesh is kept for the errors
+    auto timeOnce = [](Row& r, int t) {
+        const auto t0 = Clock::now();
+        { const PolygonMesh m = r.run(t); }
+        return secondsSince(t0);
+    };
+    for (int rep = 0; rep < reps; ++rep) {
+        for (Row& r : rows) {
+            r.t1.push_back(timeOnce(r, 1));
+            r.tn.push_back(threads == 1 ? r.t1.back() : timeOnce(r, threads));
+        }
+    }
+    for (Row& r : rows) r.rssMiB = rssPeakMiB([&] { const PolygonMesh m = r.run(threads); });
+
+    std::cout << "compare " << v.name << " at isovalue " << iso << ": Cartesian "
+              << cart->activeVoxelCount() << " active voxels (h = " << h << "), BCC "
+              << bcc.activeSampleCount() << " active samples (T = " << bcc.spacing() << ")"
+              << (v.bccSource.empty() ? "" : ", " + v.bccSource) << "\n";
+    printTiming(rows, reps, threads);
+
+    // Geometric error.
+    std::optional<AnalyticSurface> surface;
+    if (surfaceMode == "auto") surface = detectSurface(v, iso);
+    std::unique_ptr<MeshDistance> reference;
+    if (a.has("ref")) {
+        const std::string path = a.get("ref");
+        state.inputs.push_back(path);
+        reference.reset(new MeshDistance(readMesh(path)));
+        std::cout << "reference mesh " << path << ": " << reference->triangleCount() << " triangles\n";
+    }
+    if (surface && !surface->domain.empty()) {
+        // Leave out two samples of the coarser lattice along the data's edge: there the sampled
+        // surface is closed by caps, and central differences read beyond the data.
+        const double margin = 2.0 * std::max(h, bcc.spacing());
+        surface->domain = openvdb::BBoxd(surface->domain.min() + openvdb::Vec3d(margin),
+            surface->domain.max() - openvdb::Vec3d(margin));
+    }
+    if (surface) std::cout << "true surface: " << surface->name << "\n";
+    // volumeToMesh winds faces as bccvdb does for level sets but the other way round for other
+    // (fog) volumes; compare its faces in bccvdb's winding.
+    const bool cartLevelSet = cart->getGridClass() == openvdb::GRID_LEVEL_SET;
+    std::vector<PolygonMesh> measured(rows.size());
+    for (size_t i = 0; i < rows.size(); ++i) {
+        if (rows[i].reference && !cartLevelSet) measured[i] = flipped(rows[i].mesh);
+    }
+    auto meshOf = [&](size_t i) -> const PolygonMesh& {
+        return rows[i].reference && !cartLevelSet ? measured[i] : rows[i].mesh;
+    };
+    std::vector<std::vector<openvdb::Vec3s>> gradient(rows.size());
+    for (size_t i = 0; i < rows.size(); ++i) {
+        gradient[i] = rows[i].bcc ? gradientNormals(bcc, rows[i].mesh) : gradientNormals(*cart, rows[i].mesh);
+    }
+    auto errorTable = [&](const char* title, auto&& dist, auto&& face, auto&& vertex) {
+        std::printf("\ngeometric error against %s (distances in Cartesian voxels h = %g; angles in degrees)\n", title, h);
+        std::printf("%-13s %9s %9s %9s %9s %9s %9s %9s %8s %8s %8s\n", "method", "dist mean", "dist max",
+            "face mean", "face p95", "vtx mean", "grad mean", "grad p95", "min ang", "mean min", "<10deg");
+        std::uint64_t excluded = 0;
+        for (size_t i = 0; i < rows.size(); ++i) {
+            const PolygonMesh& m = meshOf(i);
+            const ErrorStats d = dist(m), f = face(m);
+            excluded += d.excluded;
+            const ErrorStats vn = vertex(m, meshVertexNormals(m)), gn = vertex(m, gradient[i]);
+            const TriangleQuality q = triangleQuality(m, 10.0);
+            std::printf("%-13s %9.4f %9.4f %9.3f %9.3f %9.3f %9.3f %9.3f %8.2f %8.2f %7.2f%%\n",
+                rows[i].label.c_str(), d.mean, d.max, f.mean, f.p95, vn.mean, gn.mean, gn.p95, q.minAngle,
+                q.meanMinAngle, 100.0 * q.shareBelowThreshold);
+        }
+        std::printf("(face: flat-shaded face normals; vtx: area-weighted normals of the mesh itself; grad: "
+                    "gradient normals\n from central differences on the volume the mesh came from, each "
+                    "lattice for BCC; min ang: smallest triangle angle)\n");
+        if (excluded) {
+            std::printf("(%llu points within two samples of the edge of the function's domain, where "
+                        "caps close the sampled surface, are not measured)\n", (unsigned long long)excluded);
+        }
+    };
+    if (surface) {
+        const AnalyticSurface& s = *surface;
+        errorTable(s.name.c_str(), [&](const PolygonMesh& m) { return pointDistanceError(m, s, h); },
+            [&](const PolygonMesh& m) { return faceNormalError(m, s); },
+            [&](const PolygonMesh& m, const std::vector<openvdb::Vec3s>& n) { return vertexNormalError(m, n, s); });
+    }
+    if (reference) {
+        const MeshDistance& ref = *reference;
+        errorTable("the reference mesh", [&](const PolygonMesh& m) { return pointDistanceError(m, ref, h); },
+            [&](const PolygonMesh& m) { return faceNormalError(m, ref); },
+            [&](const PolygonMesh& m, const std::vector<openvdb::Vec3s>& n) { return vertexNormalError(m, n, ref); });
+    }
+    if (!surface && !reference) {
+        std::printf("\nno true surface known (not an analytic volume; give ref=mesh.ply): triangle quality only\n");
+        std::printf("%-13s %8s %8s %8s\n", "method", "min ang", "mean min", "<10deg");
+        for (const Row& r : rows) {
+            const TriangleQuality q = triangleQuality(r.mesh, 10.0);
+            std::printf("%-13s %8.2f %8.2f %7.2f%%\n", r.label.c_str(), q.minAngle, q.meanMinAngle,
+                100.0 * q.shareBelowThreshold);
+        }
+    }
+    std::fflush(stdout);
+
+    if (a.has("out")) {
+        const std::string prefix = a.get("out");
+        for (size_t i = 0; i < rows.size(); ++i) {
+            const std::string path = prefix + "_" + rows[i].label + ".ply";
+            std::vector<openvdb::Vec3s> normals;
+            if (normalsKind == "gradient") normals = gradient[i];
+            else if (normalsKind == "mesh") normals = meshVertexNormals(rows[i].mesh);
+            writeMesh(path, rows[i].mesh, normals, state.inputs);
+            std::cout << "wrote " << path << ": " << rows[i].mesh.points.size() << " points, "
+                      << rows[i].mesh.triangleCount() << " triangles"
+                      << (normals.empty() ? "" : ", " + normalsKind + " normals") << "\n";
+        }
+    }
+    state.meshName = v.name + " " + rows.back().label + " iso=" + a.get("iso", "0");
+    state.mesh = std::move(rows.back().mesh);
 }
 
 } // namespace tool

@@ -48,13 +48,17 @@ SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Meth
     auto body = [&](const BlockScan<TreeT>& scan, const tbb::blocked_range<size_t>& range, Histogram h) {
         std::vector<float> values(2 * kWinVoxels);
         std::vector<std::uint8_t> active(2 * kWinVoxels);
+        std::vector<std::uint32_t> bins(2 * kWinVoxels);
         Accessor acc[2] = {Accessor(primaryTree), Accessor(secondaryTree ? *secondaryTree : primaryTree)};
         for (size_t b = range.begin(); b < range.end(); ++b) {
             const ValueRange vr = scan.neighbourhoodRange(b, acc);
             // The block can only matter for isovalues in (lo, hi]; skip it if there are none.
             if (firstAbove(vr.lo) >= firstAbove(vr.hi)) continue;
             scan.gather(b, acc, values.data(), active.data());
-            std::pair<double, unsigned> sorted[9];
+            // A vertex of value v is below isovalue k exactly when k >= firstAbove(v): one
+            // search per sample of the window instead of two per case interval of every cell.
+            for (size_t w = 0; w < values.size(); ++w) bins[w] = std::uint32_t(firstAbove(values[w]));
+            std::pair<std::uint32_t, unsigned> sorted[9];
             for (int x = 0; x < kBlock; ++x) {
                 for (int y = 0; y < kBlock; ++y) {
                     for (int z = 0; z < kBlock; ++z) {
@@ -62,21 +66,28 @@ SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Meth
                         for (const PreparedCell& cell : cells) {
                             const int nv = int(cell.window.size());
                             int anyActive = 0, allActive = 1, allPrimaryActive = 1;
-                            double sum = 0.0;
+                            std::uint32_t binLo = std::numeric_limits<std::uint32_t>::max(), binHi = 0;
                             for (int i = 0; i < nv; ++i) {
                                 const int w = cell.window[i] + shift;
-                                sorted[i] = {double(values[w]), 1u << i};
+                                sorted[i] = {bins[w], 1u << i};
+                                binLo = std::min(binLo, bins[w]);
+                                binHi = std::max(binHi, bins[w]);
                                 anyActive |= active[w];
                                 allActive &= active[w];
                                 if (cell.vertices[i].lattice == Lattice::Primary) allPrimaryActive &= active[w];
-                                sum += values[w];
                             }
                             if (!cellIsMeshed(options.boundary, anyActive, allActive, allPrimaryActive)) continue;
                             ++h.visited;
+                            // All vertices on one side of every isovalue: no case but 0 or full.
+                            // (A centre vertex, the mean, lies between them.)
+                            if (binLo == binHi) continue;
                             int n = nv;
-                            // The centre takes part in the case like a vertex (same mean as the
-                            // extractor computes, so both agree exactly).
-                            if (cell.centre) sorted[n++] = {sum / nv, 1u << nv};
+                            if (cell.centre) {
+                                // The same mean as the extractor computes, so both agree exactly.
+                                double sum = 0.0;
+                                for (int i = 0; i < nv; ++i) sum += values[cell.window[i] + shift];
+                                sorted[n++] = {std::uint32_t(firstAbove(sum / nv)), 1u << nv};
+                            }
                             for (int i = 1; i < n; ++i) { // insertion sort: n <= 9
                                 const auto key = sorted[i];
                                 int j = i - 1;
@@ -88,9 +99,10 @@ SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Meth
                             const CaseTable& table = *cell.table;
                             for (int j = 0; j + 1 < n; ++j) {
                                 caseIndex |= sorted[j].second;
-                                // Case caseIndex holds for isovalues in (sorted[j], sorted[j+1]].
-                                const size_t k0 = firstAbove(sorted[j].first);
-                                const size_t k1 = firstAbove(sorted[j + 1].first);
+                                // Case caseIndex holds for isovalue indices [k0, k1): vertices
+                                // of equal bins change sides together, so their order is moot.
+                                const size_t k0 = sorted[j].first;
+                                const size_t k1 = sorted[j + 1].first;
                                 if (k0 >= k1) continue;
                                 const unsigned real = caseIndex & fullReal;
                                 if (real == 0 || real == fullReal) continue;
