@@ -4,6 +4,8 @@
 #include "ToolArgs.h"
 #include "vdb_bcc_actions.h"
 
+#include <bccvdb/AtomicFile.h>
+
 #include <openvdb/openvdb.h>
 
 #include <cstdio>
@@ -14,6 +16,8 @@ int main(int argc, char** argv)
 {
     using namespace bccvdb::tool;
     openvdb::initialize();
+    // Ctrl-C or a kill during a write leaves the old file and no temporary.
+    bccvdb::removeTemporariesOnInterrupt();
     std::vector<std::string> args(argv + 1, argv + argc);
     if (args.empty()) args = defaultArguments();
     try {

@@ -3,7 +3,9 @@
 
 #include <openvdb/Exceptions.h>
 
+#include <atomic>
 #include <cerrno>
+#include <csignal>
 #include <cstdlib>
 #include <cstring>
 #include <filesystem>
@@ -39,7 +41,64 @@ mode_t currentUmask()
     return 022;
 }
 
+// Temporary files in flight, for removeTemporariesOnInterrupt()'s handler. A signal handler may
+// not allocate or lock, so the table is fixed: each slot holds a copy of one path and a state
+// (0 free, 1 being filled, 2 live) that the handler reads with acquire loads. Files beyond the
+// table, or with longer paths, are still written atomically; an interrupt just leaves their
+// hidden temporary behind, as SIGKILL always does.
+constexpr int kTrackedFiles = 64;
+constexpr size_t kTrackedPathBytes = 4096;
+struct TrackedTemporary {
+    std::atomic<int> state{0};
+    char path[kTrackedPathBytes];
+};
+TrackedTemporary gTracked[kTrackedFiles];
+
+int trackTemporary(const std::string& path)
+{
+    if (path.size() >= kTrackedPathBytes) return -1;
+    for (int i = 0; i < kTrackedFiles; ++i) {
+        int expected = 0;
+        if (gTracked[i].state.compare_exchange_strong(expected, 1, std::memory_order_acquire)) {
+            std::memcpy(gTracked[i].path, path.c_str(), path.size() + 1);
+            gTracked[i].state.store(2, std::memory_order_release);
+            return i;
+        }
+    }
+    return -1;
+}
+
+void untrackTemporary(int slot)
+{
+    if (slot >= 0) gTracked[slot].state.store(0, std::memory_order_release);
+}
+
+extern "C" void removeTemporariesAndDie(int sig)
+{
+    // unlink(2), signal(2) and raise(3) are async-signal-safe.
+    for (TrackedTemporary& t : gTracked) {
+        if (t.state.load(std::memory_order_acquire) == 2) ::unlink(t.path);
+    }
+    // Die of the signal itself, so that the parent sees what stopped us.
+    std::signal(sig, SIG_DFL);
+    std::raise(sig);
+}
+
 } // namespace
+
+void removeTemporariesOnInterrupt()
+{
+    for (int sig : {SIGINT, SIGTERM, SIGHUP}) {
+        struct sigaction old {};
+        if (::sigaction(sig, nullptr, &old) != 0) continue;
+        // Leave ignored signals ignored and the host's own handlers in place.
+        if (old.sa_handler != SIG_DFL || (old.sa_flags & SA_SIGINFO)) continue;
+        struct sigaction sa {};
+        sa.sa_handler = removeTemporariesAndDie;
+        sigemptyset(&sa.sa_mask);
+        ::sigaction(sig, &sa, nullptr);
+    }
+}
 
 void AtomicFile::checkNotAnInput(const std::string& path, const std::vector<std::string>& inputs)
 {
@@ -85,6 +144,7 @@ AtomicFile::AtomicFile(const std::string& path, const std::vector<std::string>& 
                                             << dir.string() << "': " << errorText(err));
     }
     mTempPath = templ;
+    mTrackSlot = trackTemporary(mTempPath);
 
     // mkstemp makes the file 0600; give it the permissions the target has or would get.
     const mode_t mode = hadTarget ? (old.st_mode & 07777) : (0666 & ~currentUmask());
@@ -157,6 +217,8 @@ void AtomicFile::commit()
         fail("renaming '" + mTempPath + "' into place failed", errno);
     }
     mCommitted = true;
+    untrackTemporary(mTrackSlot);
+    mTrackSlot = -1;
     mTempPath.clear();
 
     // Make the rename itself durable. The file is already complete under its name whatever
@@ -181,6 +243,8 @@ void AtomicFile::discard() noexcept
         ::unlink(mTempPath.c_str());
         mTempPath.clear();
     }
+    untrackTemporary(mTrackSlot);
+    mTrackSlot = -1;
     mBuffered = 0;
 }
 

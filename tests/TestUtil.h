@@ -10,6 +10,7 @@
 
 #include <filesystem>
 #include <fstream>
+#include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
@@ -51,6 +52,13 @@ struct TempDir {
         std::filesystem::remove_all(path, ec);
     }
     std::string file(const std::string& name) const { return (path / name).string(); }
+    /// Names of everything in the folder, to see that nothing was left behind.
+    std::set<std::string> names() const
+    {
+        std::set<std::string> n;
+        for (const auto& e : std::filesystem::directory_iterator(path)) n.insert(e.path().filename().string());
+        return n;
+    }
 };
 
 inline std::string readText(const std::string& path)

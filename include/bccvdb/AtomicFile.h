@@ -75,7 +75,16 @@ private:
     bool mCommitted = false;
     std::vector<char> mBuffer;
     size_t mBuffered = 0;
+    int mTrackSlot = -1; // entry in the table removeTemporariesOnInterrupt()'s handler reads
 };
+
+/// @brief Make SIGINT, SIGTERM and SIGHUP remove every AtomicFile temporary still being written
+/// before the process dies of the signal, so that an interrupted run leaves neither a partial
+/// file nor a hidden temporary (the target is never touched either way).
+/// @details For programs to call once from main(): a library must not take signals from its
+/// host, so bccvdb never installs the handler itself. Signals that are ignored or already have
+/// a handler are left alone. SIGKILL cannot be caught; after it the temporary stays, hidden.
+void removeTemporariesOnInterrupt();
 
 /// @brief Write @a path atomically: call @a body with the open AtomicFile, then commit.
 /// @details If @a body throws, the temporary file is removed and the exception propagates.
