@@ -398,9 +398,16 @@ void actionMesh(const Action& a, ToolState& state)
         state.mesh = extractIsosurface(*v.bcc, iso, m, &st, opt);
     }
     state.meshName = v.name + " " + methodName(m) + " iso=" + a.get("iso");
-    if (iso <= lo || iso > hi) {
-        std::cerr << "vdb_bcc: note: isovalue " << iso << " lies outside the active values [" << lo
-                  << ", " << hi << "] of '" << v.name << "': the mesh is empty\n";
+    if ((iso <= lo || iso > hi) && state.mesh->empty()) {
+        // Almost always a mistyped isovalue or the wrong volume: say so rather than hand on an
+        // empty mesh. (Beyond the active values a surface can still exist, against the
+        // background, under the default boundary rule; then the mesh is kept.)
+        std::ostringstream os;
+        os << "-mesh: isovalue " << iso << " lies outside the values [" << lo << ", " << hi << "] of '"
+           << v.name << "': there is no surface";
+        state.mesh.reset();
+        state.meshName.clear();
+        throw openvdb::ValueError(os.str());
     }
     std::cout << "mesh " << state.meshName << ": " << st.cellsVisited << " cells visited, "
               << st.cellsIntersected << " intersected, " << st.triangles << " triangles, "
