@@ -10,6 +10,7 @@
 #include <bccvdb/PaperExperiment.h>
 #include <bccvdb/RawIO.h>
 #include <bccvdb/Resample.h>
+#include <bccvdb/ResourceLimits.h>
 #include <bccvdb/Sweep.h>
 #include <bccvdb/Synthetic.h>
 #include <bccvdb/VdbIO.h>
@@ -554,6 +555,26 @@ void actionPaper(const Action& a, ToolState& state)
     state.volumes.insert(state.volumes.end(), local.volumes.begin(), local.volumes.end());
 }
 
+void actionLimit(const Action& a, ToolState&)
+{
+    if (!a.has("max_memory")) throw UsageError("-limit: give max_memory=SIZE (e.g. 512M, 8G, or auto)");
+    std::uint64_t bytes = 0;
+    try {
+        bytes = parseMemorySize(a.get("max_memory"));
+    } catch (const openvdb::ValueError&) {
+        throw UsageError("-limit: max_memory=" + a.get("max_memory") +
+                         " is not a size (e.g. 512M, 8G, 1.5G, bytes, or auto)");
+    }
+    setMaxMemory(bytes);
+    if (bytes == 0) {
+        std::cout << "limit: max_memory=auto (what the machine has available, now "
+                  << formatBytes(availableMemoryBytes()) << ")\n";
+    } else {
+        std::cout << "limit: max_memory=" << formatBytes(bytes) << " (this process uses "
+                  << formatBytes(currentMemoryUsageBytes()) << " now)\n";
+    }
+}
+
 void actionHelp(const Action&, ToolState&)
 {
     std::cout << "vdb_bcc: isosurfaces on body-centred cubic lattices stored as OpenVDB grids\n\n"
@@ -563,7 +584,8 @@ void actionHelp(const Action&, ToolState&)
         std::cout << "  -" << s.name << (s.takesFile ? " FILE" : "") << "\n      " << s.help << "\n";
         for (const auto& o : s.options) std::cout << "      " << o.first << "=  " << o.second << "\n";
     }
-    std::cout << "\nexample: vdb_bcc -read fuel.raw dims=64,64,64 type=uint8 -tobcc -write fuel_bcc.vdb\n";
+    std::cout << "\nexample: vdb_bcc -read fuel.raw dims=64,64,64 type=uint8 -tobcc -write fuel_bcc.vdb\n"
+                 "         vdb_bcc -limit max_memory=8G -read ct.raw dims=1024,1024,1024 type=uint16 -info\n";
 }
 
 } // namespace
@@ -620,6 +642,8 @@ const std::vector<ActionSpec>& actionSpecs()
             false},
         {"compare", "mesh the current volume with OpenVDB's volumeToMesh and with BCC methods, side by side",
             compareOptions(), false},
+        {"limit", "bound the memory of this process for the actions after it: a step that would need more is refused before it allocates",
+            {{"max_memory", "SIZE: 512M, 8G, 1.5G, bytes; auto = what the machine has available (auto)"}}, false},
         {"help", "list the actions", {}, false},
     };
     return specs;
@@ -637,7 +661,7 @@ void runAction(const Action& a, ToolState& state)
         {"write", actionWrite}, {"ml", actionMarschnerLobb}, {"sphere", actionSphere},
         {"tobcc", actionToBcc}, {"tocart", actionToCart}, {"info", actionInfo}, {"mesh", actionMesh},
         {"theory", actionTheory}, {"sweep", actionSweep}, {"paper", actionPaper}, {"compare", actionCompare},
-        {"help", actionHelp}};
+        {"limit", actionLimit}, {"help", actionHelp}};
     for (const auto& e : table) {
         if (e.first == a.name) return e.second(a, state);
     }

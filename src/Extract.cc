@@ -20,6 +20,8 @@
 //      says, so the output is identical for any thread count.
 #include "CellBlocks.h"
 
+#include <bccvdb/ResourceLimits.h>
+
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_invoke.h>
 #include <tbb/task_arena.h>
@@ -947,6 +949,7 @@ PolygonMesh extractIsosurface(const BccGrid<TreeT>& grid, double isovalue, Metho
             std::string("method '") + methodName(method) +
                 "' meshes Cartesian grids; a BCC volume takes mt, mo, mo3b, moavg, mmo or mmh");
     }
+    checkExtractionMemory(grid, isovalue, method, options);
     return extractImpl(grid.primary().tree(), &grid.secondary().tree(), grid.primary().transform(),
         isovalue, method, stats, options);
 }
@@ -955,6 +958,7 @@ template<typename GridT>
 PolygonMesh marchingCubes(const GridT& grid, double isovalue, ExtractionStats* stats,
     const ExtractionOptions& options)
 {
+    checkMarchingCubesMemory(grid, isovalue, options);
     return extractImpl<typename GridT::TreeType>(
         grid.tree(), nullptr, grid.transform(), isovalue, Method::MC, stats, options);
 }

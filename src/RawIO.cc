@@ -2,6 +2,7 @@
 #include <bccvdb/RawIO.h>
 
 #include <bccvdb/AtomicFile.h>
+#include <bccvdb/ResourceLimits.h>
 
 #include <openvdb/Exceptions.h>
 
@@ -167,7 +168,13 @@ std::optional<RawFormat> rawFormatFromFileName(const std::string& path)
     return RawFormat{*dims, *type};
 }
 
-std::vector<float> readRawArray(const std::string& path, const openvdb::Coord& dims, RawType type)
+namespace {
+
+/// @brief readRawArray, refusing what would not fit in memory (see ResourceLimits.h) once the
+/// file is known to be the right size and before anything is allocated: with a wrong size the
+/// file is what is wrong, whatever memory the step would take.
+std::vector<float> readSamples(
+    const std::string& path, const openvdb::Coord& dims, RawType type, RawImport into)
 {
     if (dims.x() <= 0 || dims.y() <= 0 || dims.z() <= 0) {
         OPENVDB_THROW(openvdb::ValueError,
@@ -204,6 +211,9 @@ std::vector<float> readRawArray(const std::string& path, const openvdb::Coord& d
             "raw file '" << path << "' holds " << st.st_size << " bytes, but " << dimsText(dims)
                          << " " << rawTypeName(type) << " samples need " << expected << " bytes");
     }
+    checkAllocation(estimateRawImportBytes(dims, type, into),
+        "reading raw file '" + path + "' (" + dimsText(dims) + " " + rawTypeName(type) +
+            (into == RawImport::Bcc ? ", Eq. 7 layout)" : ")"));
 
     std::vector<unsigned char> bytes(expected);
     size_t done = 0;
@@ -259,10 +269,17 @@ std::vector<float> readRawArray(const std::string& path, const openvdb::Coord& d
     return values;
 }
 
+} // namespace
+
+std::vector<float> readRawArray(const std::string& path, const openvdb::Coord& dims, RawType type)
+{
+    return readSamples(path, dims, type, RawImport::Array);
+}
+
 openvdb::FloatGrid::Ptr readRawCartesian(const std::string& path, const openvdb::Coord& dims,
     RawType type, double voxelSize, const openvdb::Vec3d& origin)
 {
-    const std::vector<float> v = readRawArray(path, dims, type);
+    const std::vector<float> v = readSamples(path, dims, type, RawImport::Cartesian);
     auto grid = denseToGrid(v.data(), dims.x(), dims.y(), dims.z(), voxelSize, origin);
     grid->setName(std::filesystem::path(path).stem().string());
     return grid;
@@ -271,7 +288,7 @@ openvdb::FloatGrid::Ptr readRawCartesian(const std::string& path, const openvdb:
 BccFloatGrid readRawBcc(const std::string& path, const openvdb::Coord& dims, RawType type,
     double spacing, const openvdb::Vec3d& origin)
 {
-    const std::vector<float> v = readRawArray(path, dims, type);
+    const std::vector<float> v = readSamples(path, dims, type, RawImport::Bcc);
     BccFloatGrid grid = interleavedToBcc(v.data(), dims.x(), dims.y(), dims.z(), spacing, origin);
     grid.setName(std::filesystem::path(path).stem().string());
     return grid;

@@ -4,6 +4,8 @@
 // input: only output leaves within a kernel radius of active input are visited.
 #include <bccvdb/Resample.h>
 
+#include <bccvdb/ResourceLimits.h>
+
 #include <openvdb/tree/LeafManager.h>
 #include <openvdb/tree/ValueAccessor.h>
 
@@ -662,6 +664,19 @@ double axisAlignedVoxelSize(const openvdb::math::Transform& xform, const char* w
     return h;
 }
 
+/// "'name' (AxBxC voxels)" for messages.
+std::string gridText(const std::string& name, const CoordBBox& box, const char* unit)
+{
+    std::ostringstream os;
+    os << "'" << (name.empty() ? "unnamed" : name) << "' (";
+    if (box.empty()) {
+        os << "empty)";
+    } else {
+        os << box.dim().x() << "x" << box.dim().y() << "x" << box.dim().z() << " " << unit << ")";
+    }
+    return os.str();
+}
+
 Rounding roundingFor(const ResampleOptions& options, bool detectedInteger, double lo, double hi)
 {
     Rounding r;
@@ -743,6 +758,9 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
     using LeafT = typename TreeT::LeafNodeType;
     const Kernel kernel = checkedKernel(options);
     const double h = axisAlignedVoxelSize(input.transform(), "Cartesian input");
+    checkAllocation(estimateResampleToBccBytes(input, options),
+        "resampling " + gridText(input.getName(), input.evalActiveVoxelBoundingBox(), "voxels") +
+            " to BCC");
     const TreeT& in = input.tree();
 
     BccGrid<TreeT> out(kSqrt2 * h, input.transform().indexToWorld(Vec3d(0.0)), in.background());
@@ -802,6 +820,10 @@ typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
     using LeafT = typename TreeT::LeafNodeType;
     const Kernel kernel = checkedKernel(options);
     const double T = axisAlignedVoxelSize(input.primary().transform(), "BCC primary");
+    checkAllocation(estimateResampleToCartesianBytes(input, options),
+        "resampling " +
+            gridText(input.name(), input.activeIndexBBox(Lattice::Primary), "primary samples") +
+            " to Cartesian");
     const double h = T / kSqrt2;
     const TreeT& inP = input.primary().tree();
     const TreeT& inS = input.secondary().tree();

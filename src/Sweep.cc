@@ -14,7 +14,7 @@ using namespace detail;
 
 struct Histogram {
     std::vector<std::int64_t> cells, triangles; // difference arrays, size K + 1
-    std::uint64_t visited = 0;
+    std::uint64_t visited = 0, blocksVisited = 0;
     explicit Histogram(size_t k) : cells(k + 1, 0), triangles(k + 1, 0) {}
     void join(const Histogram& o)
     {
@@ -23,6 +23,7 @@ struct Histogram {
             triangles[i] += o.triangles[i];
         }
         visited += o.visited;
+        blocksVisited += o.blocksVisited;
     }
 };
 
@@ -54,6 +55,7 @@ SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Meth
             const ValueRange vr = scan.neighbourhoodRange(b, acc);
             // The block can only matter for isovalues in (lo, hi]; skip it if there are none.
             if (firstAbove(vr.lo) >= firstAbove(vr.hi)) continue;
+            ++h.blocksVisited;
             scan.gather(b, acc, values.data(), active.data());
             // A vertex of value v is below isovalue k exactly when k >= firstAbove(v): one
             // search per sample of the window instead of two per case interval of every cell.
@@ -121,9 +123,11 @@ SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Meth
     };
 
     Histogram total(K);
+    std::uint64_t blocks = 0;
     auto run = [&] {
         // Every pass, the scan's included, runs in the caller's arena.
         const BlockScan<TreeT> scan(primaryTree, secondaryTree);
+        blocks = scan.size();
         total = tbb::parallel_reduce(tbb::blocked_range<size_t>(0, scan.size(), 4), Histogram(K),
             [&](const tbb::blocked_range<size_t>& range, Histogram h) { return body(scan, range, std::move(h)); },
             [](Histogram a, const Histogram& b) {
@@ -151,6 +155,8 @@ SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Meth
         out.triangles[k] = std::uint64_t(t);
     }
     out.cellsVisited = total.visited;
+    out.blocks = blocks;
+    out.blocksVisited = total.blocksVisited;
     return out;
 }
 

@@ -2,6 +2,8 @@
 // bccvdb source that includes OpenVDB's level-set tools headers.
 #include <bccvdb/Synthetic.h>
 
+#include <bccvdb/ResourceLimits.h>
+
 #include <openvdb/tools/LevelSetSphere.h>
 #include <openvdb/tools/SignedFloodFill.h>
 #include <openvdb/tree/LeafManager.h>
@@ -144,26 +146,61 @@ void rasterSphereBand(TreeT& tree, const openvdb::Vec3d& c, double r0, double w,
     }
 }
 
-} // namespace
+std::string sphereText(
+    double radius, double spacing, double halfWidth, const char* spacingName, const char* unit)
+{
+    std::ostringstream os;
+    os << "a level-set sphere of radius " << radius << " (" << spacingName << " " << spacing
+       << ", band half-width " << halfWidth << " " << unit << ")";
+    return os.str();
+}
 
-openvdb::FloatGrid::Ptr sampleCartesian(const ScalarFunction& f, const openvdb::CoordBBox& box,
-    double voxelSize, const openvdb::Vec3d& origin, float background)
+std::string dimsText(const openvdb::CoordBBox& box)
+{
+    if (box.empty()) return "0";
+    const openvdb::Coord d = box.dim();
+    return std::to_string(d.x()) + "x" + std::to_string(d.y()) + "x" + std::to_string(d.z());
+}
+
+/// sampleCartesian, refused before allocating when @a what would not fit in memory.
+openvdb::FloatGrid::Ptr sampleCartesianChecked(const ScalarFunction& f,
+    const openvdb::CoordBBox& box, double voxelSize, const openvdb::Vec3d& origin,
+    float background, const std::string& what)
 {
     requirePositive(voxelSize, "voxel size");
+    checkAllocation(estimateDenseFloatGridBytes(box), what + " on " + dimsText(box) + " voxels");
     auto grid = openvdb::FloatGrid::create(background);
     grid->setTransform(makeTransform(voxelSize, origin));
     fillBox(grid->tree(), box, f, voxelSize, origin, 0.0);
     return grid;
 }
 
-BccFloatGrid sampleBcc(const ScalarFunction& f, const BccBox& box, double spacing,
-    const openvdb::Vec3d& origin, float background)
+BccFloatGrid sampleBccChecked(const ScalarFunction& f, const BccBox& box, double spacing,
+    const openvdb::Vec3d& origin, float background, const std::string& what)
 {
     requirePositive(spacing, "BCC lattice spacing");
+    checkAllocation(estimateDenseFloatGridBytes(box.primary) +
+                        estimateDenseFloatGridBytes(box.secondary),
+        what + " on " + dimsText(box.primary) + " + " + dimsText(box.secondary) +
+            " BCC samples");
     BccFloatGrid grid(spacing, origin, background);
     fillBox(grid.primary().tree(), box.primary, f, spacing, origin, 0.0);
     fillBox(grid.secondary().tree(), box.secondary, f, spacing, origin, 0.5);
     return grid;
+}
+
+} // namespace
+
+openvdb::FloatGrid::Ptr sampleCartesian(const ScalarFunction& f, const openvdb::CoordBBox& box,
+    double voxelSize, const openvdb::Vec3d& origin, float background)
+{
+    return sampleCartesianChecked(f, box, voxelSize, origin, background, "sampling a function");
+}
+
+BccFloatGrid sampleBcc(const ScalarFunction& f, const BccBox& box, double spacing,
+    const openvdb::Vec3d& origin, float background)
+{
+    return sampleBccChecked(f, box, spacing, origin, background, "sampling a function");
 }
 
 double marschnerLobb(const openvdb::Vec3d& p, double fM, double alpha)
@@ -182,8 +219,9 @@ openvdb::FloatGrid::Ptr createCartesianMarschnerLobb(int n, bool eightBit)
     }
     const ScalarFunction f =
         eightBit ? quantised(marschnerLobbFunction()) : marschnerLobbFunction();
-    auto grid = sampleCartesian(f, openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(n - 1)),
-        2.0 / (n - 1), openvdb::Vec3d(-1.0));
+    auto grid = sampleCartesianChecked(f,
+        openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(n - 1)), 2.0 / (n - 1),
+        openvdb::Vec3d(-1.0), 0.0f, "Marschner-Lobb");
     grid->setName("marschner_lobb");
     return grid;
 }
@@ -198,7 +236,8 @@ BccFloatGrid createBccMarschnerLobb(int m, bool eightBit)
     const ScalarFunction f =
         eightBit ? quantised(marschnerLobbFunction()) : marschnerLobbFunction();
     const openvdb::CoordBBox box(openvdb::Coord(0), openvdb::Coord(m - 1));
-    BccFloatGrid grid = sampleBcc(f, BccBox{box, box}, 2.0 / (m - 1), openvdb::Vec3d(-1.0));
+    BccFloatGrid grid = sampleBccChecked(
+        f, BccBox{box, box}, 2.0 / (m - 1), openvdb::Vec3d(-1.0), 0.0f, "Marschner-Lobb");
     grid.setName("marschner_lobb");
     return grid;
 }
@@ -206,6 +245,9 @@ BccFloatGrid createBccMarschnerLobb(int m, bool eightBit)
 openvdb::FloatGrid::Ptr createCartesianLevelSetSphere(
     float radius, const openvdb::Vec3f& center, float voxelSize, float halfWidth)
 {
+    checkAllocation(
+        estimateCartesianLevelSetSphereBytes(radius, openvdb::Vec3d(center), voxelSize, halfWidth),
+        sphereText(radius, voxelSize, halfWidth, "voxel size", "voxels"));
     return openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(
         radius, center, voxelSize, halfWidth);
 }
@@ -222,6 +264,8 @@ BccGrid<TreeT> createBccLevelSetSphere(double radius, const openvdb::Vec3d& cent
         os << "narrow-band half-width must be larger than one lattice spacing, got " << halfWidth;
         OPENVDB_THROW(openvdb::ValueError, os.str());
     }
+    checkAllocation(estimateBccLevelSetSphereBytes(radius, center, spacing, halfWidth, origin),
+        sphereText(radius, spacing, halfWidth, "BCC spacing", "spacings"));
     BccGrid<TreeT> grid(spacing, origin, ValueT(halfWidth * spacing));
     for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
         const double offset = l == Lattice::Primary ? 0.0 : 0.5;

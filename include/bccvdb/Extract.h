@@ -52,12 +52,15 @@ struct ExtractionOptions {
 /// @param stats     optional: filled with what the extraction did
 /// @return the welded mesh in world space: one point per intersected lattice edge used by a
 ///         face (plus MMH's case-13 spine points), triangles only.
-/// @throw openvdb::ValueError for Method::MC, or if an active sample is NaN or infinite.
+/// @throw openvdb::ValueError for Method::MC, if an active sample is NaN or infinite, or if the
+///        mesh would not fit in memory (checkExtractionMemory in ResourceLimits.h: cheap while
+///        a value-blind bound fits, else the counting pass's triangles; before meshing).
 template<typename TreeT>
 PolygonMesh extractIsosurface(const BccGrid<TreeT>& grid, double isovalue, Method method,
     ExtractionStats* stats = nullptr, const ExtractionOptions& options = {});
 
-/// @brief Marching Cubes on a Cartesian scalar grid, with the same conventions as above.
+/// @brief Marching Cubes on a Cartesian scalar grid, with the same conventions (and refusals,
+/// checkMarchingCubesMemory) as above.
 template<typename GridT>
 PolygonMesh marchingCubes(const GridT& grid, double isovalue, ExtractionStats* stats = nullptr,
     const ExtractionOptions& options = {});

@@ -46,8 +46,11 @@ std::optional<RawFormat> rawFormatFromFileName(const std::string& path);
 
 /// @brief Read a raw file's samples as floats (integers converted exactly).
 /// @return dims.x·dims.y·dims.z values, x fastest
-/// @throw openvdb::ValueError for non-positive dimensions, or float32 samples that are NaN or
-///        infinite (the message gives their count and the first one's index)
+/// @throw openvdb::ValueError for non-positive dimensions, float32 samples that are NaN or
+///        infinite (the message gives their count and the first one's index), or a step that
+///        would not fit in memory (checkAllocation in ResourceLimits.h: the file's bytes and the
+///        floats, and for the readers below the grids; checked once the file's size is right,
+///        before anything is allocated)
 /// @throw openvdb::IoError if the file is missing or unreadable, or if its size is not the
 ///        size the dimensions and type need (the message gives both byte counts)
 std::vector<float> readRawArray(const std::string& path, const openvdb::Coord& dims, RawType type);

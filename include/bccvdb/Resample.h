@@ -142,7 +142,8 @@ openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box);
 ///
 /// @param input  a grid with a uniform, axis-aligned linear transform (voxel size h)
 /// @throw openvdb::ValueError for other transforms or invalid options (kaiserRadius outside
-///        [1, 8], non-positive α)
+///        [1, 8], non-positive α), or an output that would not fit in memory
+///        (estimateResampleToBccBytes and checkAllocation in ResourceLimits.h, before resampling)
 template <typename TreeT>
 BccGrid<TreeT> resampleToBcc(
     const openvdb::Grid<TreeT>& input, const ResampleOptions& options = {});
@@ -154,7 +155,8 @@ BccGrid<TreeT> resampleToBcc(
 /// (Kaiser: |d| < τ·T per axis on either lattice; linear: a vertex of the containing
 /// tetrahedron; nearest: the nearest sample), and (with clipToBox) that lie in
 /// options.cartesianBox or else cartesianBoxForBccBox(the input's active index boxes). See
-/// ResampleFilter for the reconstructions. Other conventions as for resampleToBcc.
+/// ResampleFilter for the reconstructions. Other conventions, and refusals, as for
+/// resampleToBcc (estimateResampleToCartesianBytes).
 template <typename TreeT>
 typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
     const BccGrid<TreeT>& input, const ResampleOptions& options = {});

@@ -22,6 +22,11 @@ struct SweepCounts {
     std::vector<std::uint64_t> triangles;
     /// Cells examined: meshed under the boundary rule, in blocks whose range meets an isovalue.
     std::uint64_t cellsVisited = 0;
+    /// Candidate blocks (8³ anchors) of the scan: the active leaves and their neighbours.
+    std::uint64_t blocks = 0;
+    /// Candidate blocks whose value range meets an isovalue; with one isovalue, the blocks an
+    /// extraction visits (what its memory grows with, besides the mesh).
+    std::uint64_t blocksVisited = 0;
 };
 
 /// @brief Counts of a BCC method at each isovalue, equal to what extractIsosurface() reports.

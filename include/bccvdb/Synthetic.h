@@ -1,6 +1,8 @@
 // Synthetic.h: analytic test volumes sampled on both lattices: the Marschner–Lobb function (the
 // paper's synthetic data set, Section 9) and narrow-band level sets of a sphere, plus the helpers
-// that sample any function on a Cartesian or a BCC lattice.
+// that sample any function on a Cartesian or a BCC lattice. Every generator refuses a volume that
+// would not fit in memory before allocating it (checkAllocation in ResourceLimits.h: an
+// openvdb::ValueError with the estimate and the bound).
 #pragma once
 
 #include <bccvdb/BccGrid.h>
@@ -36,6 +38,7 @@ using ScalarFunction = std::function<double(const openvdb::Vec3d&)>;
 /// @param origin     world position of voxel (0,0,0)
 /// @param background value of the unstored voxels
 /// @note Runs in parallel over leaves; @a f must be safe to call from several threads.
+/// @throw openvdb::ValueError for a bad voxel size, or a box whose grid would not fit in memory
 openvdb::FloatGrid::Ptr sampleCartesian(const ScalarFunction& f, const openvdb::CoordBBox& box,
     double voxelSize, const openvdb::Vec3d& origin = openvdb::Vec3d(0.0), float background = 0.0f);
 

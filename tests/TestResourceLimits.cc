@@ -1,0 +1,543 @@
+// TestResourceLimits.cc: memory estimates and refusals before allocating: sizes parse as users
+// write them, the machine's memory is read, estimates bound what the steps really take (the
+// results' own memUsage, and the peak resident size where /proc lets us reset it) without being
+// loose, and a step over the bound is refused, by the library and by vdb_bcc, with both numbers
+// in a one-line message.
+#include <bccvdb/ResourceLimits.h>
+
+#include <bccvdb/Extract.h>
+#include <bccvdb/InterleavedLayout.h>
+#include <bccvdb/Resample.h>
+#include <bccvdb/Sweep.h>
+#include <bccvdb/Synthetic.h>
+
+#include "TestUtil.h"
+
+#include <gtest/gtest.h>
+
+#include <sys/wait.h>
+#include <unistd.h>
+
+#include <cmath>
+#include <cstdlib>
+#include <cstring>
+#include <fstream>
+#include <functional>
+#include <limits>
+#include <optional>
+#include <string>
+#include <tuple>
+#include <vector>
+
+using namespace bccvdb;
+using namespace bccvdb::testutil;
+using openvdb::Coord;
+using openvdb::CoordBBox;
+using openvdb::Vec3d;
+
+namespace {
+
+struct VdbInit {
+    VdbInit() { openvdb::initialize(); }
+} sInit;
+
+constexpr std::uint64_t kKiB = 1024, kMiB = kKiB * 1024, kGiB = kMiB * 1024;
+constexpr std::uint64_t kMax = std::numeric_limits<std::uint64_t>::max();
+
+/// Sets a bound for one test and restores the default afterwards.
+struct ScopedMaxMemory {
+    std::uint64_t mOld;
+    explicit ScopedMaxMemory(std::uint64_t bytes)
+        : mOld(maxMemory())
+    {
+        setMaxMemory(bytes);
+    }
+    ~ScopedMaxMemory() { setMaxMemory(mOld); }
+};
+
+/// Room for @a bytes more than the process holds now.
+std::uint64_t roomFor(std::uint64_t bytes)
+{
+    return currentMemoryUsageBytes() + bytes;
+}
+
+std::string valueErrorOf(const std::function<void()>& f)
+{
+    return messageOf<openvdb::ValueError>(f);
+}
+
+std::uint64_t statusBytes(const char* field)
+{
+    std::ifstream in("/proc/self/status");
+    std::string line;
+    while (std::getline(in, line)) {
+        if (line.compare(0, std::strlen(field), field) == 0) {
+            return std::strtoull(line.c_str() + std::strlen(field) + 1, nullptr, 10) * 1024;
+        }
+    }
+    return 0;
+}
+
+/// Growth of the resident size's high-water mark while @a f runs, or nothing where the mark
+/// cannot be reset (/proc/self/clear_refs).
+std::optional<std::uint64_t> peakGrowth(const std::function<void()>& f)
+{
+    {
+        std::ofstream reset("/proc/self/clear_refs");
+        if (!reset) return std::nullopt;
+        reset << "5";
+        reset.close();
+        if (!reset) return std::nullopt;
+    }
+    const std::uint64_t before = statusBytes("VmRSS:");
+    f();
+    const std::uint64_t peak = statusBytes("VmHWM:");
+    return peak > before ? peak - before : 0;
+}
+
+/// The estimate covers the measured peak; the slack is what resident sizes add that no
+/// allocation asked for (pages touched by TBB's threads and the allocator's own tables).
+void expectCoversPeak(
+    std::uint64_t estimate, const std::optional<std::uint64_t>& peak, const std::string& what)
+{
+    if (!peak) return;
+    EXPECT_GE(estimate + 8 * kMiB, *peak)
+        << what << ": estimate " << formatBytes(estimate) << ", peak growth " << formatBytes(*peak);
+}
+
+/// The estimate bounds @a real and is no looser than @a factor times it plus @a constant.
+void expectBounds(std::uint64_t estimate, std::uint64_t real, double factor, std::uint64_t constant,
+    const std::string& what)
+{
+    EXPECT_GE(estimate, real) << what;
+    EXPECT_LE(double(estimate), factor * double(real) + double(constant))
+        << what << ": estimate " << formatBytes(estimate) << ", real " << formatBytes(real);
+}
+
+std::uint64_t leavesOf(const BccFloatGrid& g)
+{
+    return g.primary().tree().leafCount() + g.secondary().tree().leafCount();
+}
+
+/// A file of @a bytes that takes no disk space (a hole).
+void makeSparseFile(const std::string& path, std::uint64_t bytes)
+{
+    std::ofstream(path, std::ios::binary).close();
+    ASSERT_EQ(::truncate(path.c_str(), off_t(bytes)), 0) << std::strerror(errno);
+}
+
+struct ToolRun {
+    int status = -1;
+    std::string out, err;
+};
+
+/// Run vdb_bcc with @a args (shell words) in @a dir.
+ToolRun runTool(const TempDir& dir, const std::string& args)
+{
+    const std::string out = dir.file("stdout.txt"), err = dir.file("stderr.txt");
+    const std::string cmd = "cd '" + dir.path.string() + "' && '" BCCVDB_TOOL "' " + args + " > '" +
+                            out + "' 2> '" + err + "'";
+    const int rc = std::system(cmd.c_str());
+    ToolRun r;
+    r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
+    r.out = readText(out);
+    r.err = readText(err);
+    return r;
+}
+
+/// vdb_bcc failed with exit code 1 and one line on stderr that starts as its errors do.
+void expectOneLineRefusal(const ToolRun& r, const std::string& what)
+{
+    EXPECT_EQ(r.status, 1) << what << "\n" << r.err;
+    EXPECT_EQ(r.err.rfind("vdb_bcc: error: not enough memory for ", 0), 0u) << r.err;
+    ASSERT_FALSE(r.err.empty());
+    EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
+}
+
+} // namespace
+
+TEST(ResourceLimits, MemorySizesParseAsUsersWriteThem)
+{
+    EXPECT_EQ(parseMemorySize("4G"), 4 * kGiB);
+    EXPECT_EQ(parseMemorySize("512M"), 512 * kMiB);
+    EXPECT_EQ(parseMemorySize("512m"), 512 * kMiB);
+    EXPECT_EQ(parseMemorySize("1.5GiB"), 3 * kGiB / 2);
+    EXPECT_EQ(parseMemorySize("64KB"), 64 * kKiB);
+    EXPECT_EQ(parseMemorySize("2T"), 2048 * kGiB);
+    EXPECT_EQ(parseMemorySize("123456"), 123456u);
+    EXPECT_EQ(parseMemorySize("100b"), 100u);
+    EXPECT_EQ(parseMemorySize(" 8 G "), 8 * kGiB);
+    EXPECT_EQ(parseMemorySize("auto"), 0u);
+    EXPECT_EQ(parseMemorySize("0"), 0u);
+    for (const char* bad : {"G", "-1G", "4X", "4GG", "1.2.3M", "nan", "inf", "1e3",
+             "99999999999999999999T", "4 G B x"}) {
+        const std::string m = valueErrorOf([&] { parseMemorySize(bad); });
+        EXPECT_CONTAINS(m, std::string("'") + bad + "'");
+    }
+}
+
+TEST(ResourceLimits, BytesAreFormattedForPeople)
+{
+    EXPECT_EQ(formatBytes(0), "0 bytes");
+    EXPECT_EQ(formatBytes(1), "1 byte");
+    EXPECT_EQ(formatBytes(1023), "1023 bytes");
+    EXPECT_EQ(formatBytes(1536), "1.50 KiB");
+    EXPECT_EQ(formatBytes(64 * kMiB), "64.00 MiB");
+    EXPECT_EQ(formatBytes(4 * kGiB), "4.00 GiB");
+    EXPECT_EQ(formatBytes(kMax), "more than 16 EiB");
+}
+
+TEST(ResourceLimits, AvailableMemoryIsReadFromTheSystem)
+{
+    const std::uint64_t avail = availableMemoryBytes();
+    EXPECT_GT(avail, 16 * kMiB) << "this machine seems to have no memory left";
+    EXPECT_LT(avail, kMax) << "/proc/meminfo not read";
+    const std::uint64_t rss = currentMemoryUsageBytes();
+    EXPECT_GT(rss, 0u);
+    // Touching 64 MiB shows in the resident size.
+    std::vector<char> block(64 * kMiB, 1);
+    EXPECT_GT(currentMemoryUsageBytes() + 8 * kMiB, rss + block.size() - 8 * kMiB);
+}
+
+TEST(ResourceLimits, TheBoundRefusesWithEstimateAndBoundInOneLine)
+{
+    EXPECT_EQ(maxMemory(), 0u);
+    EXPECT_NO_THROW(checkAllocation(kMiB, "a small step"));
+    const std::string huge =
+        valueErrorOf([] { checkAllocation(std::uint64_t(1) << 62, "a huge step"); });
+    EXPECT_CONTAINS(huge, "not enough memory for a huge step");
+    EXPECT_CONTAINS(huge, "4.00 EiB");
+    EXPECT_CONTAINS(huge, "available");
+    EXPECT_EQ(huge.find('\n'), std::string::npos);
+    {
+        ScopedMaxMemory bound(roomFor(256 * kMiB));
+        EXPECT_LE(memoryHeadroomBytes(), 256 * kMiB);
+        EXPECT_NO_THROW(checkAllocation(16 * kMiB, "16 MiB"));
+        const std::string m = valueErrorOf([] { checkAllocation(kGiB, "meshing 'x'"); });
+        EXPECT_CONTAINS(m, "meshing 'x'");
+        EXPECT_CONTAINS(m, "1.00 GiB");
+        EXPECT_CONTAINS(m, "max_memory=" + formatBytes(maxMemory()));
+        EXPECT_CONTAINS(m, "already uses");
+    }
+    {
+        // A bound below what the process holds leaves nothing.
+        ScopedMaxMemory bound(1);
+        EXPECT_EQ(memoryHeadroomBytes(), 0u);
+        EXPECT_THROW(checkAllocation(1, "one byte"), openvdb::ValueError);
+        EXPECT_NO_THROW(checkAllocation(0, "nothing"));
+    }
+    EXPECT_EQ(maxMemory(), 0u);
+}
+
+TEST(ResourceLimits, DenseGridEstimateMatchesOpenVdbsOwnCount)
+{
+    // Boxes from the origin, one across the origin (8 top nodes) and one across x = 4096.
+    const std::vector<CoordBBox> boxes = {CoordBBox(Coord(0), Coord(7)),
+        CoordBBox(Coord(0), Coord(39)), CoordBBox(Coord(0), Coord(63, 32, 16)),
+        CoordBBox(Coord(0), Coord(129, 8, 4)), CoordBBox(Coord(-20), Coord(19)),
+        CoordBBox(Coord(4090, 0, 0), Coord(4105, 9, 9)), CoordBBox(Coord(0), Coord(127))};
+    for (const CoordBBox& box : boxes) {
+        const auto grid = sampleCartesian([](const Vec3d& p) { return p.x(); }, box, 1.0);
+        std::ostringstream what;
+        what << box;
+        expectBounds(
+            estimateDenseFloatGridBytes(box), grid->memUsage(), 1.05, 128 * kKiB, what.str());
+    }
+    EXPECT_EQ(estimateDenseFloatGridBytes(CoordBBox()), 0u);
+    // Marschner-Lobb is a dense box; the BCC one is two.
+    const auto ml = createCartesianMarschnerLobb(64);
+    expectBounds(estimateDenseFloatGridBytes(CoordBBox(Coord(0), Coord(63))), ml->memUsage(), 1.05,
+        128 * kKiB, "Marschner-Lobb 64");
+    const BccFloatGrid bml = createBccMarschnerLobb(45);
+    expectBounds(2 * estimateDenseFloatGridBytes(CoordBBox(Coord(0), Coord(44))), bml.memUsage(),
+        1.05, 256 * kKiB, "BCC Marschner-Lobb 45");
+    // 4096³ voxels: 2^27 leaves of about 2 KiB, 256 GiB.
+    const std::uint64_t big = estimateDenseFloatGridBytes(CoordBBox(Coord(0), Coord(4095)));
+    EXPECT_GT(big, 256 * kGiB);
+    EXPECT_LT(big, 300 * kGiB);
+}
+
+TEST(ResourceLimits, RawImportEstimateCoversFileArrayAndGrids)
+{
+    TempDir dir("limits");
+    // An odd plane count: the Eq. 7 layout's lattices get 21 and 20 planes.
+    const Coord d(40, 36, 41);
+    const std::uint64_t n = std::uint64_t(d.x()) * d.y() * d.z();
+    const std::string path = dir.file("v.raw");
+    {
+        std::vector<char> bytes(n, 7);
+        std::ofstream(path, std::ios::binary).write(bytes.data(), std::streamsize(n));
+    }
+    const std::uint64_t cart = estimateRawImportBytes(d, RawType::UInt8, RawImport::Cartesian);
+    const std::uint64_t bcc = estimateRawImportBytes(d, RawType::UInt8, RawImport::Bcc);
+    EXPECT_EQ(estimateRawImportBytes(d, RawType::UInt8, RawImport::Array), 5 * n);
+    EXPECT_EQ(estimateRawImportBytes(d, RawType::Float32, RawImport::Array), 8 * n);
+    // The floats stay while the grids are built from them.
+    expectBounds(cart, 4 * n + readRawCartesian(path, d, RawType::UInt8)->memUsage(), 1.05,
+        128 * kKiB, "Cartesian");
+    expectBounds(bcc, 4 * n + readRawBcc(path, d, RawType::UInt8).memUsage(), 1.05, 256 * kKiB,
+        "BCC layout");
+    // For sizes that matter the two layouts differ only by the second tree's internal nodes.
+    const Coord k(1024);
+    const std::uint64_t bigCart = estimateRawImportBytes(k, RawType::UInt8, RawImport::Cartesian);
+    const std::uint64_t bigBcc = estimateRawImportBytes(k, RawType::UInt8, RawImport::Bcc);
+    EXPECT_NEAR(double(bigBcc), double(bigCart), 0.01 * double(bigCart));
+    // 1024³ bytes need 4 GiB of floats and about as much again for the grid.
+    EXPECT_GT(bigCart, 8 * kGiB);
+    EXPECT_LT(bigCart, 9 * kGiB);
+    // Absurd dimensions saturate instead of wrapping round to small numbers.
+    const Coord absurd(2000000000, 2000000000, 2000000000);
+    EXPECT_EQ(estimateRawImportBytes(absurd, RawType::Float32, RawImport::Bcc), kMax);
+    EXPECT_THROW(checkAllocation(
+                     estimateRawImportBytes(absurd, RawType::UInt8, RawImport::Array), "reading"),
+        openvdb::ValueError);
+    // The peak of a 16 MiB file: file and floats, then floats and grid.
+    const Coord m(256);
+    const std::string big = dir.file("big.raw");
+    {
+        std::vector<char> bytes(256 * 256 * 256, 3);
+        std::ofstream(big, std::ios::binary).write(bytes.data(), std::streamsize(bytes.size()));
+    }
+    openvdb::FloatGrid::Ptr g;
+    const auto peak = peakGrowth([&] { g = readRawCartesian(big, m, RawType::UInt8); });
+    const std::uint64_t est = estimateRawImportBytes(m, RawType::UInt8, RawImport::Cartesian);
+    expectCoversPeak(est, peak, "raw 256^3");
+    expectBounds(est, 4 * 256 * 256 * 256 + g->memUsage(), 1.05, kMiB, "raw 256^3");
+}
+
+TEST(ResourceLimits, LevelSetSphereEstimatesBoundTheirBands)
+{
+    // {radius, voxel size, half-width in voxels, centre}
+    const std::vector<std::tuple<double, double, double, Vec3d>> cases = {
+        {5.0, 1.0, 2.0, Vec3d(0.0)}, {20.0, 1.0, 3.0, Vec3d(0.0)}, {60.0, 0.5, 3.0, Vec3d(0.0)},
+        {100.0, 1.0, 10.0, Vec3d(0.0)}, {30.0, 1.0, 3.0, Vec3d(200.3, -17.0, 4000.0)}};
+    for (const auto& [radius, h, w, c] : cases) {
+        const std::string what = "radius " + std::to_string(radius) + " h " + std::to_string(h);
+        const auto g =
+            createCartesianLevelSetSphere(float(radius), openvdb::Vec3f(c), float(h), float(w));
+        // Each worker thread's partial tree may hold the band's top nodes (264 KiB each).
+        expectBounds(estimateCartesianLevelSetSphereBytes(radius, c, h, w), g->memUsage(), 1.6,
+            4 * kMiB, "Cartesian " + what);
+        // The BCC sphere of the same density and band in world units.
+        const double T = std::sqrt(2.0) * h;
+        const BccFloatGrid b = createBccLevelSetSphereWorldBand(radius, c, T, w * h);
+        expectBounds(estimateBccLevelSetSphereBytes(radius, c, T, w * h / T), b.memUsage(), 1.1,
+            256 * kKiB, "BCC " + what);
+    }
+    // The peak of a band of 40 MiB.
+    openvdb::FloatGrid::Ptr g;
+    const auto peak = peakGrowth(
+        [&] { g = createCartesianLevelSetSphere(200.0f, openvdb::Vec3f(0.0f), 1.0f, 3.0f); });
+    expectCoversPeak(
+        estimateCartesianLevelSetSphereBytes(200.0, Vec3d(0.0), 1.0, 3.0), peak, "sphere 200");
+    // A radius of a million voxels is refused on any machine of today.
+    EXPECT_GT(estimateCartesianLevelSetSphereBytes(1e6, Vec3d(0.0), 1.0, 3.0), 64 * 1024 * kGiB);
+    EXPECT_GT(estimateBccLevelSetSphereBytes(1e6, Vec3d(0.0), 1.0, 3.0), 64 * 1024 * kGiB);
+    EXPECT_EQ(estimateCartesianLevelSetSphereBytes(-1.0, Vec3d(0.0), 1.0, 3.0), 0u);
+}
+
+TEST(ResourceLimits, ResampleEstimatesBoundTheRealOutputs)
+{
+    const auto cart = createCartesianMarschnerLobb(40);
+    for (ResampleFilter f :
+        {ResampleFilter::Kaiser, ResampleFilter::Linear, ResampleFilter::Nearest}) {
+        ResampleOptions opt;
+        opt.filter = f;
+        const std::string what = "filter " + std::to_string(int(f));
+        const BccFloatGrid bcc = resampleToBcc(*cart, opt);
+        expectBounds(estimateResampleToBccBytes(*cart, opt), bcc.memUsage(), 1.5, 2 * kMiB,
+            "to BCC, " + what);
+        const auto back = resampleToCartesian(bcc, opt);
+        expectBounds(estimateResampleToCartesianBytes(bcc, opt), back->memUsage(), 1.5, 2 * kMiB,
+            "to Cartesian, " + what);
+    }
+    // Sparse input: a narrow band over a big box costs its band, not its box.
+    const auto sphere = createCartesianLevelSetSphere(200.0f, openvdb::Vec3f(0.0f), 1.0f, 3.0f);
+    ResampleOptions opt;
+    opt.clipToBox = false;
+    const std::uint64_t est = estimateResampleToBccBytes(*sphere, opt);
+    const BccBox box = bccBoxForCartesianBox(sphere->evalActiveVoxelBoundingBox());
+    const std::uint64_t denseBox =
+        estimateDenseFloatGridBytes(box.primary) + estimateDenseFloatGridBytes(box.secondary);
+    EXPECT_LT(est, denseBox / 2);
+    BccFloatGrid bcc;
+    const auto peak = peakGrowth([&] { bcc = resampleToBcc(*sphere, opt); });
+    expectBounds(est, bcc.memUsage(), 2.0, 2 * kMiB, "sphere to BCC");
+    expectCoversPeak(est, peak, "sphere to BCC");
+    openvdb::FloatGrid::Ptr back;
+    const std::uint64_t estBack = estimateResampleToCartesianBytes(bcc, opt);
+    const auto peakBack = peakGrowth([&] { back = resampleToCartesian(bcc, opt); });
+    expectBounds(estBack, back->memUsage(), 2.0, 2 * kMiB, "sphere to Cartesian");
+    expectCoversPeak(estBack, peakBack, "sphere to Cartesian");
+    // Nothing active, nothing needed.
+    EXPECT_EQ(estimateResampleToBccBytes(*openvdb::FloatGrid::create()), 0u);
+}
+
+TEST(ResourceLimits, ExtractionEstimateFromTheCountingPassBoundsTheRealPeak)
+{
+    const BccFloatGrid g = createBccLevelSetSphere<openvdb::FloatTree>(40.0, Vec3d(0.0), 1.0, 3.0);
+    for (Method m : {Method::MT, Method::MMO, Method::MMH}) {
+        const SweepCounts c = sweepIsovalues(g, m, {0.0});
+        const PolygonMesh mesh = extractIsosurface(g, 0.0, m);
+        ASSERT_EQ(c.triangles[0], mesh.triangles.size());
+        EXPECT_GT(c.blocks, 0u);
+        EXPECT_LE(c.blocksVisited, c.blocks);
+        const std::uint64_t meshBytes = 12 * (mesh.triangles.size() + mesh.points.size());
+        // The mesh, with a point per triangle, and the extractor's tables on top.
+        expectBounds(estimateExtractionBytes(extractionSizeOf(c, leavesOf(g))), meshBytes, 2.0,
+            4 * kMiB, methodName(m));
+        // The value-blind bound is an upper bound.
+        EXPECT_GE(maxExtractionTriangles(g, m), mesh.triangles.size());
+    }
+    const auto cart = createCartesianLevelSetSphere(40.0f, openvdb::Vec3f(0.0f), 1.0f, 3.0f);
+    const SweepCounts c = sweepIsovaluesCartesian(*cart, {0.0});
+    const PolygonMesh mc = marchingCubes(*cart, 0.0);
+    EXPECT_GE(maxMarchingCubesTriangles(*cart), mc.triangles.size());
+    expectBounds(estimateExtractionBytes(extractionSizeOf(c, cart->tree().leafCount())),
+        12 * (mc.triangles.size() + mc.points.size()), 2.0, 4 * kMiB, "mc");
+    // The peak of a mesh of 60 MiB.
+    const BccFloatGrid big =
+        createBccLevelSetSphere<openvdb::FloatTree>(150.0, Vec3d(0.0), 1.0, 3.0);
+    const std::uint64_t est = estimateExtractionBytes(
+        extractionSizeOf(sweepIsovalues(big, Method::MT, {0.0}), leavesOf(big)));
+    PolygonMesh mesh;
+    const auto peak = peakGrowth([&] { mesh = extractIsosurface(big, 0.0, Method::MT); });
+    expectCoversPeak(est, peak, "mt of sphere 150");
+    EXPECT_LE(est, 2 * 12 * (mesh.triangles.size() + mesh.points.size()));
+}
+
+TEST(ResourceLimits, AnExtractionTooLargeIsRefusedBeforeMeshing)
+{
+    const BccFloatGrid g = createBccLevelSetSphere<openvdb::FloatTree>(80.0, Vec3d(0.0), 1.0, 3.0);
+    // Without a bound (a machine with some memory) the check passes at once.
+    EXPECT_GT(checkExtractionMemory(g, 0.0, Method::MMH), 0u);
+    const SweepCounts counts = sweepIsovalues(g, Method::MMH, {0.0});
+    ASSERT_GT(counts.triangles[0], 10000u);
+    const std::uint64_t est = estimateExtractionBytes(extractionSizeOf(counts, leavesOf(g)));
+    {
+        // Room for half of it: the counting pass runs and its count is in the message.
+        ScopedMaxMemory bound(roomFor(est / 2));
+        const std::string m = valueErrorOf([&] { extractIsosurface(g, 0.0, Method::MMH); });
+        EXPECT_CONTAINS(m, "meshing with mmh at isovalue 0 (" +
+                               std::to_string(counts.triangles[0]) + " triangles)");
+        EXPECT_CONTAINS(m, "max_memory=");
+        // An isovalue outside the data makes no triangles and passes under the same bound.
+        EXPECT_NO_THROW(extractIsosurface(g, 1e6, Method::MMH));
+    }
+    const auto cart = createCartesianLevelSetSphere(40.0f, openvdb::Vec3f(0.0f), 1.0f, 3.0f);
+    EXPECT_GT(checkMarchingCubesMemory(*cart, 0.0), 0u);
+    {
+        ScopedMaxMemory bound(roomFor(64 * kKiB));
+        EXPECT_CONTAINS(valueErrorOf([&] { marchingCubes(*cart, 0.0); }), "meshing with mc");
+    }
+    // Non-finite samples are the counting pass's refusal, as extraction's.
+    BccFloatGrid bad = g.deepCopy();
+    bad.setValue(Lattice::Primary, Coord(0, 0, 80), std::numeric_limits<float>::quiet_NaN());
+    ScopedMaxMemory bound(1);
+    EXPECT_CONTAINS(valueErrorOf([&] { checkExtractionMemory(bad, 0.0, Method::MT); }), "NaN");
+}
+
+TEST(ResourceLimits, ReadersGeneratorsAndResamplersRefuseBeforeAllocating)
+{
+    TempDir dir("limits");
+    const std::string big = dir.file("big.raw");
+    makeSparseFile(big, kGiB);
+    ScopedMaxMemory bound(roomFor(64 * kMiB));
+    const std::uint64_t rawEst =
+        estimateRawImportBytes(Coord(1024), RawType::UInt8, RawImport::Cartesian);
+    std::string m = valueErrorOf([&] { readRawCartesian(big, Coord(1024), RawType::UInt8); });
+    EXPECT_CONTAINS(
+        m, "not enough memory for reading raw file '" + big + "' (1024x1024x1024 uint8)");
+    EXPECT_CONTAINS(m, "it needs about " + formatBytes(rawEst));
+    EXPECT_CONTAINS(
+        valueErrorOf([&] { readRawBcc(big, Coord(1024), RawType::UInt8); }), "Eq. 7 layout");
+    EXPECT_CONTAINS(
+        valueErrorOf([&] { readRawArray(big, Coord(1024, 1024, 512), RawType::UInt16); }),
+        "reading raw file");
+    // A file of the wrong size is wrong whatever memory it would take.
+    m = messageOf<openvdb::IoError>(
+        [&] { readRawCartesian(big, Coord(1024, 1024, 1023), RawType::UInt8); });
+    EXPECT_CONTAINS(m, "holds 1073741824 bytes");
+
+    m = valueErrorOf([] { createCartesianMarschnerLobb(256); });
+    EXPECT_CONTAINS(m, "Marschner-Lobb on 256x256x256 voxels");
+    EXPECT_CONTAINS(m, formatBytes(estimateDenseFloatGridBytes(CoordBBox(Coord(0), Coord(255)))));
+    EXPECT_CONTAINS(valueErrorOf([] { createBccMarschnerLobb(200); }),
+        "Marschner-Lobb on 200x200x200 + 200x200x200 BCC samples");
+    EXPECT_CONTAINS(valueErrorOf([] {
+        sampleCartesian([](const Vec3d&) { return 0.0; }, CoordBBox(Coord(0), Coord(511)), 1.0);
+    }),
+        "sampling a function on 512x512x512 voxels");
+    m = valueErrorOf(
+        [] { createCartesianLevelSetSphere(2000.0f, openvdb::Vec3f(0.0f), 1.0f, 3.0f); });
+    EXPECT_CONTAINS(
+        m, "a level-set sphere of radius 2000 (voxel size 1, band half-width 3 voxels)");
+    EXPECT_CONTAINS(valueErrorOf([] {
+        createBccLevelSetSphere<openvdb::FloatTree>(2000.0, Vec3d(0.0), 1.0, 3.0);
+    }),
+        "a level-set sphere of radius 2000 (BCC spacing 1");
+
+    // Resampling with room for less than its output.
+    const auto ml = createCartesianMarschnerLobb(64);
+    const BccFloatGrid bml = createBccMarschnerLobb(45);
+    ScopedMaxMemory tight(roomFor(256 * kKiB));
+    EXPECT_CONTAINS(valueErrorOf([&] { resampleToBcc(*ml); }),
+        "resampling 'marschner_lobb' (64x64x64 voxels) to BCC");
+    EXPECT_CONTAINS(valueErrorOf([&] { resampleToCartesian(bml); }),
+        "resampling 'marschner_lobb' (45x45x45 primary samples) to Cartesian");
+}
+
+TEST(ResourceLimits, TheToolRefusesInOneLineWithEstimateAndBound)
+{
+    TempDir dir("limits-tool");
+    makeSparseFile(dir.file("big.raw"), kGiB);
+    // The right size: refused for memory, with the estimate and the bound.
+    ToolRun r = runTool(dir, "-limit max_memory=64M -read big.raw dims=1024,1024,1024 type=uint8");
+    expectOneLineRefusal(r, "raw");
+    EXPECT_CONTAINS(r.err,
+        "reading raw file 'big.raw' (1024x1024x1024 uint8): it needs about " +
+            formatBytes(estimateRawImportBytes(Coord(1024), RawType::UInt8, RawImport::Cartesian)));
+    EXPECT_CONTAINS(r.err, "(max_memory=64.00 MiB, of which this process already uses ");
+    // The wrong size: that is what the user needs to hear.
+    r = runTool(dir, "-limit max_memory=64M -read big.raw dims=1024,1024,1025 type=uint8");
+    EXPECT_EQ(r.status, 1);
+    EXPECT_CONTAINS(r.err, "holds 1073741824 bytes, but 1024x1024x1025 uint8 samples need");
+
+    r = runTool(dir, "-limit max_memory=1M -ml dim=256");
+    expectOneLineRefusal(r, "ml");
+    EXPECT_CONTAINS(
+        r.err, "Marschner-Lobb on 256x256x256 voxels: it needs about " +
+                   formatBytes(estimateDenseFloatGridBytes(CoordBBox(Coord(0), Coord(255)))));
+    EXPECT_CONTAINS(r.err, "max_memory=1.00 MiB");
+
+    r = runTool(dir, "-limit max_memory=64M -sphere radius=2000");
+    expectOneLineRefusal(r, "sphere");
+    EXPECT_CONTAINS(
+        r.err, "a level-set sphere of radius 2000 (voxel size 1, band half-width 3 voxels): it "
+               "needs about " +
+                   formatBytes(estimateCartesianLevelSetSphereBytes(2000.0, Vec3d(0.0), 1.0, 3.0)));
+
+    // The mesh of a volume that fits, under a bound it does not: the counting pass's triangles.
+    const BccFloatGrid s = createBccLevelSetSphereWorldBand(60.0, Vec3d(0.0), std::sqrt(2.0), 3.0);
+    const std::uint64_t triangles = sweepIsovalues(s, Method::MMH, {0.0}).triangles[0];
+    r = runTool(dir, "-sphere radius=60 lattice=bcc -limit max_memory=1M -mesh iso=0");
+    expectOneLineRefusal(r, "mesh");
+    EXPECT_CONTAINS(
+        r.err, "meshing with mmh at isovalue 0 (" + std::to_string(triangles) + " triangles)");
+
+    // Normal runs are unaffected, with the default bound, a generous one, or auto.
+    for (const char* args :
+        {"-sphere radius=20 -mesh iso=0", "-limit max_memory=4G -ml -mesh iso=0.5",
+            "-limit max_memory=64M -limit max_memory=auto -ml dim=64 -tobcc -mesh iso=0.5"}) {
+        r = runTool(dir, args);
+        EXPECT_EQ(r.status, 0) << args << "\n" << r.err;
+        EXPECT_CONTAINS(r.out, "triangles");
+    }
+    // A bad size is a usage error, and -help lists the action.
+    r = runTool(dir, "-limit max_memory=4X -ml");
+    EXPECT_EQ(r.status, 2);
+    EXPECT_CONTAINS(r.err, "max_memory=4X is not a size");
+    r = runTool(dir, "-help");
+    EXPECT_CONTAINS(r.out, "-limit");
+    EXPECT_CONTAINS(r.out, "max_memory=");
+}
