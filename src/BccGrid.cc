@@ -95,6 +95,13 @@ void BccGrid<TreeT>::tagMetadata()
 {
     mPrimary->setName(mName + ".primary");
     mSecondary->setName(mName + ".secondary");
+    // Our tags always win over what the grids carried: they must describe the pair as it is
+    // now, and insertMeta refuses to overwrite an entry of another type (a file can hold a
+    // bcc_volume of any type, or of a type it names but OpenVDB does not know).
+    for (const char* key : {kBccLatticeMeta, kBccVolumeMeta}) {
+        mPrimary->removeMeta(key);
+        mSecondary->removeMeta(key);
+    }
     mPrimary->insertMeta(kBccLatticeMeta, openvdb::StringMetadata("primary"));
     mSecondary->insertMeta(kBccLatticeMeta, openvdb::StringMetadata("secondary"));
     mPrimary->insertMeta(kBccVolumeMeta, openvdb::StringMetadata(mName));

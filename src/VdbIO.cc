@@ -3,13 +3,18 @@
 
 #include <bccvdb/AtomicFile.h>
 
+#include "VdbFileCheck.h"
+
 #include <openvdb/io/Archive.h>
-#include <openvdb/io/Stream.h>
+#include <openvdb/io/GridDescriptor.h>
+#include <openvdb/io/io.h>
 
 #include <algorithm>
 #include <cerrno>
+#include <cstdint>
 #include <fstream>
 #include <ios>
+#include <memory>
 #include <sstream>
 #include <system_error>
 
@@ -161,6 +166,92 @@ BccFloatGrid makeVolume(const PendingPair& pair, const std::string& path)
     OPENVDB_THROW(openvdb::IoError, "cannot read VDB file '" << path << "': " << oneLine(why));
 }
 
+/// Reads a whole archive as io::Stream does (OpenVDB 10's Stream::Stream, without delayed loading),
+/// but where the file has grid offsets it checks that each grid's reading stopped at the grid's
+/// end: after a misread tree, io::Stream would read the next descriptor from the middle of the
+/// data, and allocate whatever lengths it finds there.
+class ArchiveReader : public openvdb::io::Archive
+{
+public:
+    void readFrom(std::istream& is, const std::string& path, openvdb::GridPtrVec& grids,
+        openvdb::MetaMap& meta)
+    {
+        readHeader(is);
+        // Tag the stream with the header's versions and compression, as io::Stream does; the
+        // pointer set into the stream must not outlive the metadata it points to.
+        auto streamMetadata = std::make_shared<openvdb::io::StreamMetadata>();
+        openvdb::io::setStreamMetadataPtr(is, streamMetadata, /*transfer=*/false);
+        struct ClearOnExit {
+            std::istream& is;
+            ~ClearOnExit() { openvdb::io::clearStreamMetadataPtr(is); }
+        } clearOnExit{is};
+        openvdb::io::setVersion(is, libraryVersion(), fileVersion());
+        openvdb::io::setDataCompression(is, compression());
+
+        meta.readMeta(is);
+        const int32_t gridCount = readGridCount(is);
+        std::vector<openvdb::io::GridDescriptor> descriptors;
+        NamedGridMap namedGrids;
+        for (int32_t i = 0; i < gridCount; ++i) {
+            openvdb::io::GridDescriptor gd;
+            openvdb::GridBase::Ptr grid = gd.read(is); // refuses unregistered grid types
+            readGrid(grid, gd, is);
+            if (inputHasGridOffsets()) {
+                const std::streamoff end = is.tellg();
+                if (end != gd.getEndPos()) {
+                    std::ostringstream os;
+                    os << "grid " << i + 1 << " of " << gridCount << " ('"
+                       << openvdb::io::GridDescriptor::nameAsString(gd.uniqueName())
+                       << "'): its data was read up to byte " << end
+                       << ", but its descriptor says it ends at byte " << gd.getEndPos()
+                       << " (damaged tree data)";
+                    readFailed(path, os.str());
+                }
+            }
+            grids.push_back(grid);
+            descriptors.push_back(gd);
+            namedGrids[gd.uniqueName()] = grid;
+        }
+        for (const openvdb::io::GridDescriptor& gd : descriptors)
+            connectInstance(gd, namedGrids);
+    }
+};
+
+/// The grids of a file sorted into BCC volumes (paired by role) and Cartesian grids.
+VdbContents pairGrids(
+    const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta, const std::string& path)
+{
+    VdbContents out;
+    out.path = path;
+    out.metadata = meta;
+    std::vector<PendingPair> pairs;
+    for (const openvdb::GridBase::Ptr& g : grids) {
+        if (!g) continue;
+        const Role role = roleOf(*g, path);
+        if (!role.bcc) {
+            out.cartesian.push_back(g);
+            continue;
+        }
+        auto it = std::find_if(pairs.begin(), pairs.end(),
+            [&](const PendingPair& p) { return p.name == role.volume; });
+        if (it == pairs.end()) {
+            pairs.push_back(PendingPair{role.volume, {}});
+            it = pairs.end() - 1;
+        }
+        openvdb::GridBase::Ptr& slot = it->grids[role.lattice == Lattice::Primary ? 0 : 1];
+        if (slot) {
+            OPENVDB_THROW(openvdb::ValueError,
+                "VDB file '" << path << "': BCC volume '" << role.volume << "' has two "
+                             << latticeName(role.lattice) << " grids ('" << slot->getName()
+                             << "' and '" << g->getName() << "')");
+        }
+        slot = g;
+    }
+    for (const PendingPair& p : pairs)
+        out.bcc.push_back(makeVolume(p, path));
+    return out;
+}
+
 } // namespace
 
 std::vector<std::string> VdbContents::bccNames() const
@@ -228,17 +319,26 @@ VdbContents readVdb(const std::string& path)
         if (st.st_size == 0) readFailed(path, "the file is empty");
     }
 
-    openvdb::GridPtrVecPtr grids;
-    openvdb::MetaMap::Ptr meta;
+    openvdb::GridPtrVec grids;
+    openvdb::MetaMap meta;
     try {
         // Read sequentially from a stream that throws on any short read, so that a truncated
         // file is refused rather than read as garbage.
         std::ifstream is(path, std::ios::in | std::ios::binary);
         if (!is) readFailed(path, "cannot open it");
+        // OpenVDB allocates what the file's counts and lengths say before it finds the file too
+        // short for them, which for one damaged byte can take seconds and gigabytes: check that
+        // they fit first. The size is the opened file's, which a rename since the stat above
+        // cannot change.
+        is.seekg(0, std::ios::end);
+        const std::streamoff fileBytes = is.tellg();
+        if (fileBytes < 0) readFailed(path, "cannot find its size");
+        const std::string problem = detail::vdbLayoutProblem(is, uint64_t(fileBytes));
+        if (!problem.empty()) readFailed(path, problem);
+        is.clear();
+        is.seekg(0);
         is.exceptions(std::ios::failbit | std::ios::badbit);
-        openvdb::io::Stream stream(is, /*delayLoad=*/false);
-        grids = stream.getGrids();
-        meta = stream.getMetadata();
+        ArchiveReader().readFrom(is, path, grids, meta);
     } catch (const openvdb::IoError& e) {
         // Our own readFailed() lands here too; do not wrap it twice.
         const std::string what = e.what();
@@ -253,37 +353,20 @@ VdbContents readVdb(const std::string& path)
     } catch (const std::exception& e) {
         readFailed(path, e.what());
     }
-    if (!grids) readFailed(path, "no grids could be read");
-
-    VdbContents out;
-    out.path = path;
-    if (meta) out.metadata = *meta;
-    std::vector<PendingPair> pairs;
-    for (const openvdb::GridBase::Ptr& g : *grids) {
-        if (!g) continue;
-        const Role role = roleOf(*g, path);
-        if (!role.bcc) {
-            out.cartesian.push_back(g);
-            continue;
-        }
-        auto it = std::find_if(pairs.begin(), pairs.end(),
-            [&](const PendingPair& p) { return p.name == role.volume; });
-        if (it == pairs.end()) {
-            pairs.push_back(PendingPair{role.volume, {}});
-            it = pairs.end() - 1;
-        }
-        openvdb::GridBase::Ptr& slot = it->grids[role.lattice == Lattice::Primary ? 0 : 1];
-        if (slot) {
-            OPENVDB_THROW(openvdb::ValueError,
-                "VDB file '" << path << "': BCC volume '" << role.volume << "' has two "
-                             << latticeName(role.lattice) << " grids ('" << slot->getName()
-                             << "' and '" << g->getName() << "')");
-        }
-        slot = g;
+    try {
+        return pairGrids(grids, meta, path);
+    } catch (const openvdb::ValueError& e) {
+        // Our own refusals of the pairing name the file already.
+        if (std::string(e.what()).find("'" + path + "'") != std::string::npos) throw;
+        readFailed(path, e.what());
+    } catch (const openvdb::Exception& e) {
+        // From OpenVDB's own code on what the file held (metadata of unexpected types, say).
+        readFailed(path, e.what());
+    } catch (const std::bad_alloc&) {
+        readFailed(path, "its grids need more memory than there is");
+    } catch (const std::exception& e) {
+        readFailed(path, e.what());
     }
-    for (const PendingPair& p : pairs)
-        out.bcc.push_back(makeVolume(p, path));
-    return out;
 }
 
 BccFloatGrid readBccVolume(const std::string& path, const std::string& name)
