@@ -132,8 +132,12 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size)
     } catch (const UsageError& e) {
         fuzz::checkMessage(e, "", "parseArguments", sBreaks);
         const std::string m = e.what();
+        // An argument that itself holds the phrase would be quoted in the message: then the
+        // suggestion cannot be told apart from the quote, and is not checked.
+        const bool quoted = std::any_of(args.begin(), args.end(),
+            [](const std::string& x) { return x.find("did you mean") != std::string::npos; });
         const size_t at = m.find("did you mean '");
-        if (at != std::string::npos) {
+        if (at != std::string::npos && !quoted) {
             // A suggested action or option exists.
             std::string s = m.substr(at + 14);
             s = s.substr(0, s.find('\''));

@@ -243,7 +243,13 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size)
         fuzz::Input in(data + 1, size - 1);
         d = describe(in);
         std::ostringstream os(std::ios::binary);
-        openvdb::io::Stream(os).write(d.grids);
+        try {
+            openvdb::io::Stream(os).write(d.grids);
+        } catch (const openvdb::ArithmeticError&) {
+            // A described transform OpenVDB cannot even copy (a singular matrix): no file to
+            // read. Files holding such transforms come through the raw-bytes path instead.
+            return 0;
+        }
         const std::string bytes = os.str();
         file.set(bytes.data(), bytes.size());
     } else {
