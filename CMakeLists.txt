@@ -83,5 +83,9 @@ if(BCCVDB_BUILD_TESTS)
         BCCVDB_SHARED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
         BCCVDB_TOOL="$<TARGET_FILE:vdb_bcc>")
     include(GoogleTest)
+    if(BCCVDB_SANITIZE)
+        # Tests that measure memory, or need bad_alloc from operator new, know they run sanitized.
+        target_compile_definitions(bccvdb_tests PRIVATE BCCVDB_UNDER_ASAN=1)
+    endif()
     gtest_discover_tests(bccvdb_tests DISCOVERY_TIMEOUT 60)
 endif()

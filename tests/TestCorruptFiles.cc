@@ -122,6 +122,12 @@ TEST(CorruptFiles, AVdbCutAnywhereGivesOneLineIoErrorNamingTheFile)
 
 TEST(CorruptFiles, AVdbWithFlippedBytesReadsOrFailsCleanlyNeverCrashes)
 {
+#if defined(BCCVDB_UNDER_ASAN)
+    // Some flips inside tree data make OpenVDB 10's Blosc reader ask for ~10^18 bytes. A plain
+    // build turns that into a bad_alloc we report; AddressSanitizer's operator new dies instead
+    // (allocator_may_return_null covers only malloc and nothrow new), so this runs unsanitized.
+    GTEST_SKIP() << "AddressSanitizer cannot throw bad_alloc";
+#endif
     TempDir dir("corrupt");
     const std::string bytes = writeRealVdb(dir.file("good.vdb"));
     const std::string p = dir.file("flipped.vdb");

@@ -78,10 +78,23 @@ std::uint64_t statusBytes(const char* field)
     return 0;
 }
 
+// AddressSanitizer's shadow memory, red zones and quarantine make resident sizes say nothing
+// about what the code allocates, so the measured peaks and bounds relative to the process's
+// usage are left to the plain builds.
+#if defined(BCCVDB_UNDER_ASAN)
+constexpr bool kUnderAddressSanitizer = true;
+#else
+constexpr bool kUnderAddressSanitizer = false;
+#endif
+
 /// Growth of the resident size's high-water mark while @a f runs, or nothing where the mark
-/// cannot be reset (/proc/self/clear_refs).
+/// cannot be reset (/proc/self/clear_refs) or means nothing (AddressSanitizer).
 std::optional<std::uint64_t> peakGrowth(const std::function<void()>& f)
 {
+    if (kUnderAddressSanitizer) {
+        f();
+        return std::nullopt;
+    }
     {
         std::ofstream reset("/proc/self/clear_refs");
         if (!reset) return std::nullopt;
@@ -408,6 +421,7 @@ TEST(ResourceLimits, ExtractionEstimateFromTheCountingPassBoundsTheRealPeak)
 
 TEST(ResourceLimits, AnExtractionTooLargeIsRefusedBeforeMeshing)
 {
+    if (kUnderAddressSanitizer) GTEST_SKIP() << "bounds relative to resident size (see kUnderAddressSanitizer)";
     const BccFloatGrid g = createBccLevelSetSphere<openvdb::FloatTree>(80.0, Vec3d(0.0), 1.0, 3.0);
     // Without a bound (a machine with some memory) the check passes at once.
     EXPECT_GT(checkExtractionMemory(g, 0.0, Method::MMH), 0u);
