@@ -6,6 +6,8 @@
 #include <bccvdb/RawIO.h>
 #include <bccvdb/VdbIO.h>
 
+#include "TestUtil.h"
+
 #include <gtest/gtest.h>
 
 #include <csignal>
@@ -24,6 +26,7 @@
 #include <unistd.h>
 
 using namespace bccvdb;
+using namespace bccvdb::testutil;
 namespace fs = std::filesystem;
 
 namespace {
@@ -31,62 +34,6 @@ namespace {
 struct VdbInit {
     VdbInit() { openvdb::initialize(); }
 } sInit;
-
-#define EXPECT_CONTAINS(text, part)                                                                \
-    EXPECT_NE(std::string(text).find(part), std::string::npos)                                     \
-        << "message: " << (text) << "\nshould contain: " << (part)
-
-template <typename E, typename F> std::string messageOf(F&& f)
-{
-    try {
-        f();
-    } catch (const E& e) {
-        return e.what();
-    } catch (const std::exception& e) {
-        ADD_FAILURE() << "unexpected exception type: " << e.what();
-        return {};
-    }
-    ADD_FAILURE() << "no exception thrown";
-    return {};
-}
-
-struct TempDir {
-    fs::path path;
-    TempDir()
-    {
-        std::string t = (fs::temp_directory_path() / "bccvdb-atomic-XXXXXX").string();
-        if (!::mkdtemp(t.data())) throw std::runtime_error("mkdtemp failed");
-        path = t;
-    }
-    ~TempDir()
-    {
-        std::error_code ec;
-        fs::permissions(path, fs::perms::owner_all, fs::perm_options::add, ec);
-        fs::remove_all(path, ec);
-    }
-    std::string file(const std::string& name) const { return (path / name).string(); }
-    std::set<std::string> names() const
-    {
-        std::set<std::string> n;
-        for (const auto& e : fs::directory_iterator(path))
-            n.insert(e.path().filename().string());
-        return n;
-    }
-};
-
-std::string readText(const std::string& path)
-{
-    std::ifstream is(path, std::ios::binary);
-    std::ostringstream os;
-    os << is.rdbuf();
-    return os.str();
-}
-
-void writeText(const std::string& path, const std::string& text)
-{
-    std::ofstream os(path, std::ios::binary);
-    os << text;
-}
 
 /// Lowers the process's file size limit, so that writes past it fail with EFBIG as on a full
 /// disk; SIGXFSZ is ignored meanwhile so that the failure is an error, not a signal.
@@ -112,7 +59,7 @@ struct FileSizeLimit {
 
 TEST(AtomicFile, CommitReplacesTheTargetAndLeavesNoTemporary)
 {
-    TempDir dir;
+    TempDir dir("atomic");
     const std::string p = dir.file("out.txt");
     writeText(p, "old contents");
     {
@@ -133,7 +80,7 @@ TEST(AtomicFile, CommitReplacesTheTargetAndLeavesNoTemporary)
 
 TEST(AtomicFile, AnExceptionWhileWritingKeepsTheOldFileAndRemovesTheTemporary)
 {
-    TempDir dir;
+    TempDir dir("atomic");
     const std::string p = dir.file("keep.raw");
     writeText(p, "precious");
     EXPECT_THROW(writeFileAtomically(p,
@@ -155,7 +102,7 @@ TEST(AtomicFile, AnExceptionWhileWritingKeepsTheOldFileAndRemovesTheTemporary)
 
 TEST(AtomicFile, AFullDiskKeepsTheOldFileForEveryWriter)
 {
-    TempDir dir;
+    TempDir dir("atomic");
     const std::string raw = dir.file("v.raw"), vdb = dir.file("v.vdb"), ply = dir.file("m.ply");
     for (const std::string& p : {raw, vdb, ply})
         writeText(p, "old " + p);
@@ -195,7 +142,7 @@ TEST(AtomicFile, AFullDiskKeepsTheOldFileForEveryWriter)
 
 TEST(AtomicFile, AMissingFolderFailsNamingPathAndReason)
 {
-    TempDir dir;
+    TempDir dir("atomic");
     const std::string p = dir.file("no/such/folder/out.vdb");
     const std::string m = messageOf<openvdb::IoError>([&] { AtomicFile f(p); });
     EXPECT_CONTAINS(m, p);
@@ -209,7 +156,7 @@ TEST(AtomicFile, AMissingFolderFailsNamingPathAndReason)
 
 TEST(AtomicFile, AReadOnlyFolderFailsAndKeepsTheOldFile)
 {
-    TempDir dir;
+    TempDir dir("atomic");
     const fs::path sub = dir.path / "ro";
     fs::create_directory(sub);
     const std::string p = (sub / "out.raw").string();
@@ -263,7 +210,7 @@ TEST(AtomicFile, AReadOnlyFolderFailsAndKeepsTheOldFile)
 
 TEST(AtomicFile, RefusesToWriteOverAnInputThroughAnyName)
 {
-    TempDir dir;
+    TempDir dir("atomic");
     const std::string in = dir.file("in.raw");
     writeText(in, "input data");
     const std::string hard = dir.file("hard.raw"), soft = dir.file("soft.raw");
@@ -292,7 +239,7 @@ TEST(AtomicFile, RefusesToWriteOverAnInputThroughAnyName)
 
 TEST(AtomicFile, KeepsThePermissionsOfTheFileItReplaces)
 {
-    TempDir dir;
+    TempDir dir("atomic");
     const std::string p = dir.file("mode.txt");
     writeText(p, "x");
     fs::permissions(p, fs::perms::owner_read | fs::perms::owner_write | fs::perms::group_read);
@@ -312,7 +259,7 @@ TEST(AtomicFile, KeepsThePermissionsOfTheFileItReplaces)
 
 TEST(AtomicFile, ReplacesTheFileASymbolicLinkPointsTo)
 {
-    TempDir dir;
+    TempDir dir("atomic");
     const std::string real = dir.file("real.txt"), link = dir.file("link.txt");
     writeText(real, "old");
     fs::create_symlink(real, link);
@@ -324,7 +271,7 @@ TEST(AtomicFile, ReplacesTheFileASymbolicLinkPointsTo)
 
 TEST(AtomicFile, RefusesATargetThatIsAFolder)
 {
-    TempDir dir;
+    TempDir dir("atomic");
     fs::create_directory(dir.path / "sub");
     const std::string p = dir.file("sub");
     const std::string m = messageOf<openvdb::IoError>([&] { AtomicFile f(p); });

@@ -2,12 +2,15 @@
 // checked element by element against BccGrid's sample positions.
 #include <bccvdb/InterleavedLayout.h>
 
+#include "TestUtil.h"
+
 #include <gtest/gtest.h>
 
 #include <string>
 #include <vector>
 
 using namespace bccvdb;
+using namespace bccvdb::testutil;
 using openvdb::Coord;
 using openvdb::Vec3d;
 
@@ -16,24 +19,6 @@ namespace {
 struct VdbInit {
     VdbInit() { openvdb::initialize(); }
 } sInit;
-
-#define EXPECT_CONTAINS(text, part)                                                                \
-    EXPECT_NE(std::string(text).find(part), std::string::npos)                                     \
-        << "message: " << (text) << "\nshould contain: " << (part)
-
-template <typename E, typename F> std::string messageOf(F&& f)
-{
-    try {
-        f();
-    } catch (const E& e) {
-        return e.what();
-    } catch (const std::exception& e) {
-        ADD_FAILURE() << "unexpected exception type: " << e.what();
-        return {};
-    }
-    ADD_FAILURE() << "no exception thrown";
-    return {};
-}
 
 std::vector<float> ramp(size_t n)
 {

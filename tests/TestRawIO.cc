@@ -2,6 +2,8 @@
 // name parsing, round trips through the writers, and a clear error for every bad input.
 #include <bccvdb/RawIO.h>
 
+#include "TestUtil.h"
+
 #include <gtest/gtest.h>
 
 #include <cmath>
@@ -15,6 +17,7 @@
 #include <vector>
 
 using namespace bccvdb;
+using namespace bccvdb::testutil;
 using openvdb::Coord;
 using openvdb::Vec3d;
 namespace fs = std::filesystem;
@@ -24,41 +27,6 @@ namespace {
 struct VdbInit {
     VdbInit() { openvdb::initialize(); }
 } sInit;
-
-#define EXPECT_CONTAINS(text, part)                                                                \
-    EXPECT_NE(std::string(text).find(part), std::string::npos)                                     \
-        << "message: " << (text) << "\nshould contain: " << (part)
-
-template <typename E, typename F> std::string messageOf(F&& f)
-{
-    try {
-        f();
-    } catch (const E& e) {
-        return e.what();
-    } catch (const std::exception& e) {
-        ADD_FAILURE() << "unexpected exception type: " << e.what();
-        return {};
-    }
-    ADD_FAILURE() << "no exception thrown";
-    return {};
-}
-
-/// A fresh folder under the system's temporary folder, removed with everything in it.
-struct TempDir {
-    fs::path path;
-    TempDir()
-    {
-        std::string t = (fs::temp_directory_path() / "bccvdb-raw-XXXXXX").string();
-        if (!::mkdtemp(t.data())) throw std::runtime_error("mkdtemp failed");
-        path = t;
-    }
-    ~TempDir()
-    {
-        std::error_code ec;
-        fs::remove_all(path, ec);
-    }
-    std::string file(const std::string& name) const { return (path / name).string(); }
-};
 
 void writeBytes(const std::string& path, const std::vector<unsigned char>& bytes)
 {
@@ -88,7 +56,7 @@ std::vector<unsigned char> floatBytes(const std::vector<float>& v)
 
 TEST(RawIO, Uint8SamplesImportExactlyIntoACartesianGrid)
 {
-    TempDir dir;
+    TempDir dir("raw");
     const std::string p = dir.file("v.raw");
     std::vector<unsigned char> b(4 * 8 * 8);
     for (size_t i = 0; i < b.size(); ++i)
@@ -111,7 +79,7 @@ TEST(RawIO, Uint8SamplesImportExactlyIntoACartesianGrid)
 
 TEST(RawIO, Uint16SamplesAreLittleEndian)
 {
-    TempDir dir;
+    TempDir dir("raw");
     const std::string p = dir.file("v.raw");
     writeBytes(p, {0x34, 0x12, 0xff, 0xff, 0x00, 0x00, 0x01, 0x00, 0x00, 0x80, 0xcd, 0xab});
     const std::vector<float> v = readRawArray(p, Coord(3, 2, 1), RawType::UInt16);
@@ -120,7 +88,7 @@ TEST(RawIO, Uint16SamplesAreLittleEndian)
 
 TEST(RawIO, Float32SamplesKeepEveryBit)
 {
-    TempDir dir;
+    TempDir dir("raw");
     const std::string p = dir.file("v.raw");
     const std::vector<float> want{-1.5f, 1e-30f, 3.4e38f, -0.0f, 0.1f, 7.0f,
         std::numeric_limits<float>::denorm_min(), 123456.789f};
@@ -134,7 +102,7 @@ TEST(RawIO, Float32SamplesKeepEveryBit)
 
 TEST(RawIO, BccInterleavedFileFollowsEq7)
 {
-    TempDir dir;
+    TempDir dir("raw");
     const std::string p = dir.file("bcc.raw");
     std::vector<unsigned char> b(3 * 2 * 5);
     for (size_t i = 0; i < b.size(); ++i)
@@ -211,7 +179,7 @@ TEST(RawIO, SharedRealVolumesLoadWithTheirDimensionsAndValues)
 
 TEST(RawIO, SizeMismatchNamesExpectedAndActualBytes)
 {
-    TempDir dir;
+    TempDir dir("raw");
     const std::string p = dir.file("short.raw");
     writeBytes(p, std::vector<unsigned char>(1000, 7));
     std::string m =
@@ -237,7 +205,7 @@ TEST(RawIO, RefusesNonPositiveOrMalformedDimensions)
         const std::string m = messageOf<openvdb::ValueError>([&] { parseRawDims(bad); });
         EXPECT_CONTAINS(m, std::string("'") + bad + "'");
     }
-    TempDir dir;
+    TempDir dir("raw");
     const std::string p = dir.file("v.raw");
     writeBytes(p, std::vector<unsigned char>(8, 0));
     const std::string m =
@@ -259,7 +227,7 @@ TEST(RawIO, RefusesUnknownTypeNames)
 
 TEST(RawIO, MissingOrUnreadableFilesNameThePathAndReason)
 {
-    TempDir dir;
+    TempDir dir("raw");
     const std::string p = dir.file("nothing-here.raw");
     std::string m =
         messageOf<openvdb::IoError>([&] { readRawArray(p, Coord(1, 1, 1), RawType::UInt8); });
@@ -272,7 +240,7 @@ TEST(RawIO, MissingOrUnreadableFilesNameThePathAndReason)
 
 TEST(RawIO, RefusesNonFiniteFloat32SamplesNamingCountAndFirstIndex)
 {
-    TempDir dir;
+    TempDir dir("raw");
     const std::string p = dir.file("nan.raw");
     std::vector<float> v(2 * 2 * 2, 1.0f);
     v[3] = std::numeric_limits<float>::quiet_NaN();
@@ -310,7 +278,7 @@ TEST(RawIO, FileNamesGiveTypeAndDimensions)
 
 TEST(RawIO, CartesianWriteRoundsClampsAndRoundTrips)
 {
-    TempDir dir;
+    TempDir dir("raw");
     auto grid = openvdb::FloatGrid::create(0.0f);
     const std::vector<float> vals{-3.0f, 0.0f, 2.4f, 2.5f, 254.6f, 300.0f, 65535.4f, 70000.0f};
     // Active box from (-2,3,1) to (-1,4,2): 2×2×2, x fastest.
@@ -338,7 +306,7 @@ TEST(RawIO, CartesianWriteRoundsClampsAndRoundTrips)
 
 TEST(RawIO, BccWriteRoundTripsThroughTheInterleavedLayout)
 {
-    TempDir dir;
+    TempDir dir("raw");
     for (int nz : {6, 7}) {
         const int nx = 5, ny = 3;
         std::vector<float> data(size_t(nx) * ny * nz);
@@ -359,7 +327,7 @@ TEST(RawIO, BccWriteRoundTripsThroughTheInterleavedLayout)
 
 TEST(RawIO, WriteRefusesValuesThatCouldNotBeReadBack)
 {
-    TempDir dir;
+    TempDir dir("raw");
     const float nan = std::numeric_limits<float>::quiet_NaN();
     const float inf = std::numeric_limits<float>::infinity();
     const std::vector<float> v{1.0f, nan, 2.0f, nan};

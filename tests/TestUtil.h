@@ -49,6 +49,9 @@ struct TempDir {
     ~TempDir()
     {
         std::error_code ec;
+        // A test may have made the folder read-only; it must still go.
+        std::filesystem::permissions(
+            path, std::filesystem::perms::owner_all, std::filesystem::perm_options::add, ec);
         std::filesystem::remove_all(path, ec);
     }
     std::string file(const std::string& name) const { return (path / name).string(); }
