@@ -199,27 +199,6 @@ TEST(CorruptFiles, RawFilesOfTheWrongSizeNameBothByteCounts)
 
 namespace {
 
-struct ToolRun {
-    int exitCode = -1;
-    std::string out, err;
-};
-
-/// Run vdb_bcc with @a args (each quoted) in @a dir, capturing stdout and stderr.
-ToolRun runTool(const TempDir& dir, const std::vector<std::string>& args)
-{
-    std::string cmd = "cd '" + dir.path.string() + "' && '" + std::string(BCCVDB_TOOL) + "'";
-    for (const std::string& a : args) cmd += " '" + a + "'";
-    cmd += " >'" + dir.file(".stdout") + "' 2>'" + dir.file(".stderr") + "'";
-    const int rc = std::system(cmd.c_str());
-    ToolRun r;
-    r.exitCode = WIFEXITED(rc) ? WEXITSTATUS(rc) : 128 + (WIFSIGNALED(rc) ? WTERMSIG(rc) : 0);
-    r.out = readText(dir.file(".stdout"));
-    r.err = readText(dir.file(".stderr"));
-    fs::remove(dir.file(".stdout"));
-    fs::remove(dir.file(".stderr"));
-    return r;
-}
-
 /// One line on stderr, from vdb_bcc, containing every part; the expected exit code.
 void expectOneLineError(const ToolRun& r, int exitCode, const std::vector<std::string>& parts,
     const std::string& what)

@@ -139,29 +139,10 @@ void makeSparseFile(const std::string& path, std::uint64_t bytes)
     ASSERT_EQ(::truncate(path.c_str(), off_t(bytes)), 0) << std::strerror(errno);
 }
 
-struct ToolRun {
-    int status = -1;
-    std::string out, err;
-};
-
-/// Run vdb_bcc with @a args (shell words) in @a dir.
-ToolRun runTool(const TempDir& dir, const std::string& args)
-{
-    const std::string out = dir.file("stdout.txt"), err = dir.file("stderr.txt");
-    const std::string cmd = "cd '" + dir.path.string() + "' && '" BCCVDB_TOOL "' " + args + " > '" +
-                            out + "' 2> '" + err + "'";
-    const int rc = std::system(cmd.c_str());
-    ToolRun r;
-    r.status = WIFEXITED(rc) ? WEXITSTATUS(rc) : -1;
-    r.out = readText(out);
-    r.err = readText(err);
-    return r;
-}
-
 /// vdb_bcc failed with exit code 1 and one line on stderr that starts as its errors do.
 void expectOneLineRefusal(const ToolRun& r, const std::string& what)
 {
-    EXPECT_EQ(r.status, 1) << what << "\n" << r.err;
+    EXPECT_EQ(r.exitCode, 1) << what << "\n" << r.err;
     EXPECT_EQ(r.err.rfind("vdb_bcc: error: not enough memory for ", 0), 0u) << r.err;
     ASSERT_FALSE(r.err.empty());
     EXPECT_EQ(r.err.find('\n'), r.err.size() - 1) << "not one line: " << r.err;
@@ -506,25 +487,25 @@ TEST(ResourceLimits, TheToolRefusesInOneLineWithEstimateAndBound)
     TempDir dir("limits-tool");
     makeSparseFile(dir.file("big.raw"), kGiB);
     // The right size: refused for memory, with the estimate and the bound.
-    ToolRun r = runTool(dir, "-limit max_memory=64M -read big.raw dims=1024,1024,1024 type=uint8");
+    ToolRun r = runToolWords(dir, "-limit max_memory=64M -read big.raw dims=1024,1024,1024 type=uint8");
     expectOneLineRefusal(r, "raw");
     EXPECT_CONTAINS(r.err,
         "reading raw file 'big.raw' (1024x1024x1024 uint8): it needs about " +
             formatBytes(estimateRawImportBytes(Coord(1024), RawType::UInt8, RawImport::Cartesian)));
     EXPECT_CONTAINS(r.err, "(max_memory=64.00 MiB, of which this process already uses ");
     // The wrong size: that is what the user needs to hear.
-    r = runTool(dir, "-limit max_memory=64M -read big.raw dims=1024,1024,1025 type=uint8");
-    EXPECT_EQ(r.status, 1);
+    r = runToolWords(dir, "-limit max_memory=64M -read big.raw dims=1024,1024,1025 type=uint8");
+    EXPECT_EQ(r.exitCode, 1);
     EXPECT_CONTAINS(r.err, "holds 1073741824 bytes, but 1024x1024x1025 uint8 samples need");
 
-    r = runTool(dir, "-limit max_memory=1M -ml dim=256");
+    r = runToolWords(dir, "-limit max_memory=1M -ml dim=256");
     expectOneLineRefusal(r, "ml");
     EXPECT_CONTAINS(
         r.err, "Marschner-Lobb on 256x256x256 voxels: it needs about " +
                    formatBytes(estimateDenseFloatGridBytes(CoordBBox(Coord(0), Coord(255)))));
     EXPECT_CONTAINS(r.err, "max_memory=1.00 MiB");
 
-    r = runTool(dir, "-limit max_memory=64M -sphere radius=2000");
+    r = runToolWords(dir, "-limit max_memory=64M -sphere radius=2000");
     expectOneLineRefusal(r, "sphere");
     EXPECT_CONTAINS(
         r.err, "a level-set sphere of radius 2000 (voxel size 1, band half-width 3 voxels): it "
@@ -534,7 +515,7 @@ TEST(ResourceLimits, TheToolRefusesInOneLineWithEstimateAndBound)
     // The mesh of a volume that fits, under a bound it does not: the counting pass's triangles.
     const BccFloatGrid s = createBccLevelSetSphereWorldBand(60.0, Vec3d(0.0), std::sqrt(2.0), 3.0);
     const std::uint64_t triangles = sweepIsovalues(s, Method::MMH, {0.0}).triangles[0];
-    r = runTool(dir, "-sphere radius=60 lattice=bcc -limit max_memory=1M -mesh iso=0");
+    r = runToolWords(dir, "-sphere radius=60 lattice=bcc -limit max_memory=1M -mesh iso=0");
     expectOneLineRefusal(r, "mesh");
     EXPECT_CONTAINS(
         r.err, "meshing with mmh at isovalue 0 (" + std::to_string(triangles) + " triangles)");
@@ -543,15 +524,15 @@ TEST(ResourceLimits, TheToolRefusesInOneLineWithEstimateAndBound)
     for (const char* args :
         {"-sphere radius=20 -mesh iso=0", "-limit max_memory=4G -ml -mesh iso=0.5",
             "-limit max_memory=64M -limit max_memory=auto -ml dim=64 -tobcc -mesh iso=0.5"}) {
-        r = runTool(dir, args);
-        EXPECT_EQ(r.status, 0) << args << "\n" << r.err;
+        r = runToolWords(dir, args);
+        EXPECT_EQ(r.exitCode, 0) << args << "\n" << r.err;
         EXPECT_CONTAINS(r.out, "triangles");
     }
     // A bad size is a usage error, and -help lists the action.
-    r = runTool(dir, "-limit max_memory=4X -ml");
-    EXPECT_EQ(r.status, 2);
+    r = runToolWords(dir, "-limit max_memory=4X -ml");
+    EXPECT_EQ(r.exitCode, 2);
     EXPECT_CONTAINS(r.err, "max_memory=4X is not a size");
-    r = runTool(dir, "-help");
+    r = runToolWords(dir, "-help");
     EXPECT_CONTAINS(r.out, "-limit");
     EXPECT_CONTAINS(r.out, "max_memory=");
 }

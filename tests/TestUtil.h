@@ -7,13 +7,16 @@
 #include <gtest/gtest.h>
 
 #include <stdlib.h>
+#include <sys/wait.h>
 
+#include <cstdlib>
 #include <filesystem>
 #include <fstream>
 #include <set>
 #include <sstream>
 #include <stdexcept>
 #include <string>
+#include <vector>
 
 #define EXPECT_CONTAINS(text, part)                                                                \
     EXPECT_NE(std::string(text).find(part), std::string::npos)                                     \
@@ -77,6 +80,40 @@ inline void writeText(const std::string& path, const std::string& text)
     std::ofstream os(path, std::ios::binary);
     os << text;
 }
+
+#ifdef BCCVDB_TOOL
+/// What a run of the vdb_bcc tool did.
+struct ToolRun {
+    int exitCode = -1; ///< the exit status, or 128 + the signal that killed it
+    std::string out, err;
+};
+
+/// Run vdb_bcc with @a args (each passed as one word) in @a dir, capturing stdout and stderr
+/// through files that are removed again, so the folder holds only what the tool wrote.
+inline ToolRun runTool(const TempDir& dir, const std::vector<std::string>& args)
+{
+    std::string cmd = "cd '" + dir.path.string() + "' && '" + std::string(BCCVDB_TOOL) + "'";
+    for (const std::string& a : args) cmd += " '" + a + "'";
+    cmd += " >'" + dir.file(".stdout") + "' 2>'" + dir.file(".stderr") + "'";
+    const int rc = std::system(cmd.c_str());
+    ToolRun r;
+    r.exitCode = WIFEXITED(rc) ? WEXITSTATUS(rc) : 128 + (WIFSIGNALED(rc) ? WTERMSIG(rc) : 0);
+    r.out = readText(dir.file(".stdout"));
+    r.err = readText(dir.file(".stderr"));
+    std::filesystem::remove(dir.file(".stdout"));
+    std::filesystem::remove(dir.file(".stderr"));
+    return r;
+}
+
+/// The same with the arguments as one line of space-separated words (no quoting).
+inline ToolRun runToolWords(const TempDir& dir, const std::string& words)
+{
+    std::vector<std::string> args;
+    std::istringstream is(words);
+    for (std::string w; is >> w;) args.push_back(w);
+    return runTool(dir, args);
+}
+#endif // BCCVDB_TOOL
 
 } // namespace testutil
 } // namespace bccvdb
