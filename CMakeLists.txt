@@ -81,6 +81,7 @@ if(BCCVDB_BUILD_TESTS)
     target_link_libraries(bccvdb_tests PRIVATE bccvdb vdb_bcc_args GTest::gtest GTest::gtest_main)
     target_compile_definitions(bccvdb_tests PRIVATE
         BCCVDB_SHARED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
+        BCCVDB_PROJECT_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"
         BCCVDB_TOOL="$<TARGET_FILE:vdb_bcc>")
     include(GoogleTest)
     if(BCCVDB_SANITIZE)

@@ -117,18 +117,44 @@ ResampleFilter filterOption(const Action& a)
     throw UsageError("-" + a.name + ": filter=" + f + " is not one of kaiser, linear, nearest");
 }
 
-std::string findSharedData(const Action& a)
+/// @brief The folders the default job reads real volumes from, in order: data=DIR alone when it
+/// is given (and must exist); otherwise $BCCVDB_DATA, the project's own data/ (what
+/// scripts/setup.sh obtains) and the shared data beside a development checkout, each both where
+/// the binary is (build/bin/../../) and where the tool runs. @a missing gets the folders looked
+/// for and not found, by the name a user knows them by.
+std::vector<fs::path> findDataFolders(const Action& a, std::vector<std::string>& missing)
 {
-    if (a.has("data")) return a.get("data");
-    if (const char* env = std::getenv("BCCVDB_DATA")) return env;
-    std::error_code ec;
-    const fs::path exe = fs::read_symlink("/proc/self/exe", ec);
-    std::vector<fs::path> candidates = {"../shared/data", "shared/data"};
-    if (!ec) candidates.push_back(exe.parent_path() / "../../../shared/data");
-    for (const auto& c : candidates) {
-        if (fs::is_directory(c)) return fs::weakly_canonical(c).string();
+    if (a.has("data")) {
+        const fs::path d = a.get("data");
+        if (!fs::is_directory(d)) throw UsageError("-" + a.name + ": data=" + d.string() + " is not a folder");
+        return {d};
     }
-    throw UsageError("-" + a.name + ": cannot find the shared data folder; give data=DIR");
+    std::error_code ec;
+    const fs::path exeDir = fs::read_symlink("/proc/self/exe", ec).parent_path();
+    struct Place {
+        std::string label;
+        std::vector<fs::path> where;
+    };
+    std::vector<Place> places;
+    if (const char* env = std::getenv("BCCVDB_DATA")) places.push_back({"$BCCVDB_DATA", {env}});
+    places.push_back({"data/", {"data"}});
+    places.push_back({"../shared/data", {"../shared/data"}});
+    if (!ec) {
+        places[places.size() - 2].where.push_back(exeDir / "../../data");
+        places.back().where.push_back(exeDir / "../../../shared/data");
+    }
+    std::vector<fs::path> found;
+    for (const Place& p : places) {
+        bool any = false;
+        for (const fs::path& w : p.where) {
+            if (!fs::is_directory(w, ec)) continue;
+            const fs::path c = fs::weakly_canonical(w, ec);
+            if (std::find(found.begin(), found.end(), c) == found.end()) found.push_back(c);
+            any = true;
+        }
+        if (!any) missing.push_back(p.label);
+    }
+    return found;
 }
 
 // ---------------------------------------------------------------------------------------------
@@ -518,29 +544,76 @@ void actionSweep(const Action& a, ToolState& state)
               << std::setprecision(2) << seconds(t0) << " s\n";
 }
 
+/// A ball of radius 1 at the origin as an 8-bit ramp, 255 at the centre and 0 from the unit sphere
+/// on: every isovalue's surface is a sphere, and nothing here is special to one lattice.
+double radialRamp(const openvdb::Vec3d& p)
+{
+    return std::round(255.0 * std::max(0.0, 1.0 - p.length()));
+}
+
 void actionPaper(const Action& a, ToolState& state)
 {
     const auto t0 = std::chrono::steady_clock::now();
     const std::string out = a.get("out", "results");
-    const std::string data = findSharedData(a);
+    std::vector<std::string> missing;
+    const std::vector<fs::path> folders = findDataFolders(a, missing);
     const Progress progress;
-    // Marschner–Lobb sampled independently on both lattices and quantised to 8 bits (Table 1).
+    // Marschner–Lobb and the sphere, sampled independently on both lattices over [−1,1]³ at the
+    // paper's sizes (40³ and 28×28×56) and quantised to 8 bits (Table 1).
     ToolState local;
     local.volumes.push_back(ToolVolume{"mlobb", createCartesianMarschnerLobb(40, true),
         createBccMarschnerLobb(28, true), true, "sampled independently"});
-    for (const auto& entry : fs::directory_iterator(data)) {
-        if (entry.path().extension() != ".raw") continue;
-        const auto fmt = rawFormatFromFileName(entry.path().string());
-        if (!fmt) continue;
-        progress.show("reading " + entry.path().filename().string() + " ...");
-        ToolVolume v;
-        const std::string stem = entry.path().stem().string();
-        v.name = stem.substr(0, stem.find('_'));
-        v.cartesian = readRawCartesian(entry.path().string(), fmt->dims, fmt->type);
-        v.integerValued = true;
-        local.volumes.push_back(std::move(v));
+    {
+        auto cart = sampleCartesian(radialRamp, openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(39)),
+            2.0 / 39, openvdb::Vec3d(-1.0));
+        const openvdb::CoordBBox box(openvdb::Coord(0), openvdb::Coord(27));
+        BccFloatGrid bcc = sampleBcc(radialRamp, BccBox{box, box}, 2.0 / 27, openvdb::Vec3d(-1.0));
+        cart->setName("sphere");
+        bcc.setName("sphere");
+        local.volumes.push_back(ToolVolume{"sphere", cart, bcc, true, "sampled independently"});
     }
-    std::sort(local.volumes.begin() + 1, local.volumes.end(),
+    const size_t generated = local.volumes.size();
+    std::ostringstream used;
+    used << "paper: volumes mlobb, sphere (generated)";
+    for (const fs::path& folder : folders) {
+        std::vector<fs::path> files;
+        for (const auto& entry : fs::directory_iterator(folder)) {
+            if (entry.path().extension() == ".raw" && rawFormatFromFileName(entry.path().string())) {
+                files.push_back(entry.path());
+            }
+        }
+        std::sort(files.begin(), files.end());
+        std::vector<std::string> names;
+        for (const fs::path& file : files) {
+            const std::string stem = file.stem().string();
+            const std::string name = stem.substr(0, stem.find('_'));
+            // The same volume in two folders (data/ and the shared data) is read once.
+            if (std::any_of(local.volumes.begin(), local.volumes.end(),
+                    [&](const ToolVolume& v) { return v.name == name; })) continue;
+            progress.show("reading " + file.filename().string() + " ...");
+            const auto fmt = rawFormatFromFileName(file.string());
+            ToolVolume v;
+            v.name = name;
+            v.cartesian = readRawCartesian(file.string(), fmt->dims, fmt->type);
+            v.integerValued = true;
+            local.volumes.push_back(std::move(v));
+            names.push_back(name);
+        }
+        if (names.empty()) continue;
+        used << ";";
+        for (size_t i = 0; i < names.size(); ++i) used << (i ? ", " : " ") << names[i];
+        used << " (" << folder.string() << ")";
+    }
+    progress.done();
+    if (!missing.empty()) {
+        used << "; not found:";
+        for (size_t i = 0; i < missing.size(); ++i) used << (i ? ", " : " ") << missing[i];
+        if (std::find(missing.begin(), missing.end(), "data/") != missing.end()) {
+            used << " (bash scripts/setup.sh obtains the MRI head into data/)";
+        }
+    }
+    std::cout << used.str() << "\n";
+    std::sort(local.volumes.begin() + std::ptrdiff_t(generated), local.volumes.end(),
         [](const ToolVolume& x, const ToolVolume& y) { return x.name < y.name; });
     std::vector<ExperimentVolume> vols;
     for (ToolVolume& v : local.volumes) {
@@ -643,8 +716,9 @@ const std::vector<ActionSpec>& actionSpecs()
             {{"out", "output folder (results)"}, {"boundary", "open | closed | paper | all (all)"},
                 {"filter", "resampling filter if the volume has no BCC samples yet (kaiser)"}},
             false},
-        {"paper", "the paper's experiment on Marschner–Lobb and every volume in the shared data",
-            {{"out", "output folder (results)"}, {"data", "folder of .raw volumes (../shared/data)"},
+        {"paper", "the paper's experiment on Marschner–Lobb, a sphere and every real volume found",
+            {{"out", "output folder (results)"},
+                {"data", "the one folder of .raw volumes (default: $BCCVDB_DATA, data/, ../shared/data)"},
                 {"boundary", "open | closed | paper | all (all)"}},
             false},
         {"compare", "mesh the current volume with OpenVDB's volumeToMesh and with BCC methods, side by side",

@@ -119,63 +119,68 @@ TEST(RawIO, BccInterleavedFileFollowsEq7)
         g.worldPosition(Lattice::Secondary, Coord(1, 0, 1)).eq(Vec3d(3.0, 1.0, 3.0), 1e-12));
 }
 
-TEST(RawIO, SharedRealVolumesLoadWithTheirDimensionsAndValues)
+/// The real volumes: the shared ones beside a development checkout, and the MRI head that
+/// scripts/setup.sh obtains into data/ (either place will do; see realVolumePath).
+struct RealVolume {
+    const char* file;
+    Coord dims;
+};
+class RealVolumes : public ::testing::TestWithParam<RealVolume> {};
+
+TEST_P(RealVolumes, LoadWithTheirDimensionsAndValues)
 {
-    const fs::path dataDir(BCCVDB_SHARED_DATA_DIR);
-    const char* names[] = {"neghip_64x64x64_uint8.raw", "nucleon_41x41x41_uint8.raw",
-        "tooth_103x94x161_uint8.raw", "brainsmall_128x128x84_uint8.raw"};
-    const Coord dims[] = {
-        Coord(64, 64, 64), Coord(41, 41, 41), Coord(103, 94, 161), Coord(128, 128, 84)};
-    int loaded = 0;
-    for (int f = 0; f < 4; ++f) {
-        const std::string p = (dataDir / names[f]).string();
-        if (!fs::exists(p)) continue;
-        const std::optional<RawFormat> fmt = rawFormatFromFileName(p);
-        ASSERT_TRUE(fmt.has_value()) << p;
-        EXPECT_EQ(fmt->dims, dims[f]) << p;
-        EXPECT_EQ(fmt->type, RawType::UInt8) << p;
+    const RealVolume& rv = GetParam();
+    const std::string p = realVolumePath(rv.file);
+    if (p.empty()) GTEST_SKIP() << rv.file << " not found (" << realVolumeFolders() << ")";
+    const std::optional<RawFormat> fmt = rawFormatFromFileName(p);
+    ASSERT_TRUE(fmt.has_value()) << p;
+    EXPECT_EQ(fmt->dims, rv.dims) << p;
+    EXPECT_EQ(fmt->type, RawType::UInt8) << p;
 
-        const auto grid = readRawCartesian(p, fmt->dims, fmt->type);
-        const openvdb::Index64 n = openvdb::Index64(dims[f].x()) * dims[f].y() * dims[f].z();
-        EXPECT_EQ(grid->activeVoxelCount(), n) << p;
-        EXPECT_EQ(
-            grid->evalActiveVoxelBoundingBox(), openvdb::CoordBBox(Coord(0), dims[f] - Coord(1)));
+    const auto grid = readRawCartesian(p, fmt->dims, fmt->type);
+    const openvdb::Index64 n = openvdb::Index64(rv.dims.x()) * rv.dims.y() * rv.dims.z();
+    EXPECT_EQ(grid->activeVoxelCount(), n) << p;
+    EXPECT_EQ(grid->evalActiveVoxelBoundingBox(), openvdb::CoordBBox(Coord(0), rv.dims - Coord(1)));
 
-        // Spot checks against the bytes themselves (independent of any checksum).
-        const std::vector<unsigned char> bytes = readBytes(p);
-        ASSERT_EQ(bytes.size(), n);
-        float lo = 1e9f, hi = -1e9f;
-        for (auto it = grid->cbeginValueOn(); it; ++it) {
-            lo = std::min(lo, *it);
-            hi = std::max(hi, *it);
-        }
-        EXPECT_GE(lo, 0.0f) << p;
-        EXPECT_LE(hi, 255.0f) << p;
-        EXPECT_LT(lo, hi) << p << " should not be constant";
-        auto acc = grid->getConstAccessor();
-        const int X = dims[f].x(), Y = dims[f].y(), Z = dims[f].z();
-        const Coord spots[] = {Coord(0, 0, 0), Coord(X - 1, Y - 1, Z - 1),
-            Coord(X / 2, Y / 2, Z / 2), Coord(X / 3, 2 * Y / 3, Z / 4), Coord(X - 1, 0, Z / 2)};
-        for (const Coord& c : spots) {
-            const size_t off =
-                size_t(c.x()) + size_t(X) * (size_t(c.y()) + size_t(Y) * size_t(c.z()));
-            EXPECT_EQ(acc.getValue(c), float(bytes[off])) << p << " at " << c;
-        }
-        ++loaded;
+    // Spot checks against the bytes themselves (independent of any checksum).
+    const std::vector<unsigned char> bytes = readBytes(p);
+    ASSERT_EQ(bytes.size(), n);
+    float lo = 1e9f, hi = -1e9f;
+    for (auto it = grid->cbeginValueOn(); it; ++it) {
+        lo = std::min(lo, *it);
+        hi = std::max(hi, *it);
     }
-    if (loaded == 0) GTEST_SKIP() << "no shared volumes in " << dataDir;
-
-    // The same bytes read as an Eq. 7 interleaved BCC volume.
-    const std::string neghip = (dataDir / names[0]).string();
-    if (fs::exists(neghip)) {
-        const BccFloatGrid g = readRawBcc(neghip, Coord(64, 64, 64), RawType::UInt8);
-        EXPECT_EQ(g.activeSampleCount(Lattice::Primary), 64u * 64u * 32u);
-        EXPECT_EQ(g.activeSampleCount(Lattice::Secondary), 64u * 64u * 32u);
-        const auto [lo, hi] = g.valueRange();
-        EXPECT_GE(lo, 0.0f);
-        EXPECT_LE(hi, 255.0f);
+    EXPECT_GE(lo, 0.0f) << p;
+    EXPECT_LE(hi, 255.0f) << p;
+    EXPECT_LT(lo, hi) << p << " should not be constant";
+    auto acc = grid->getConstAccessor();
+    const int X = rv.dims.x(), Y = rv.dims.y(), Z = rv.dims.z();
+    const Coord spots[] = {Coord(0, 0, 0), Coord(X - 1, Y - 1, Z - 1), Coord(X / 2, Y / 2, Z / 2),
+        Coord(X / 3, 2 * Y / 3, Z / 4), Coord(X - 1, 0, Z / 2)};
+    for (const Coord& c : spots) {
+        const size_t off = size_t(c.x()) + size_t(X) * (size_t(c.y()) + size_t(Y) * size_t(c.z()));
+        EXPECT_EQ(acc.getValue(c), float(bytes[off])) << p << " at " << c;
     }
+
+    // The same bytes read as an Eq. 7 interleaved BCC volume: (Z+1)/2 primary planes, Z/2
+    // secondary ones.
+    const BccFloatGrid g = readRawBcc(p, rv.dims, RawType::UInt8);
+    EXPECT_EQ(g.activeSampleCount(Lattice::Primary), openvdb::Index64(X) * Y * ((Z + 1) / 2));
+    EXPECT_EQ(g.activeSampleCount(Lattice::Secondary), openvdb::Index64(X) * Y * (Z / 2));
+    const auto [blo, bhi] = g.valueRange();
+    EXPECT_GE(blo, 0.0f);
+    EXPECT_LE(bhi, 255.0f);
 }
+
+INSTANTIATE_TEST_SUITE_P(RawIO, RealVolumes,
+    ::testing::Values(RealVolume{"neghip_64x64x64_uint8.raw", Coord(64, 64, 64)},
+        RealVolume{"nucleon_41x41x41_uint8.raw", Coord(41, 41, 41)},
+        RealVolume{"tooth_103x94x161_uint8.raw", Coord(103, 94, 161)},
+        RealVolume{"brainsmall_128x128x84_uint8.raw", Coord(128, 128, 84)}),
+    [](const ::testing::TestParamInfo<RealVolume>& info) {
+        const std::string f = info.param.file;
+        return f.substr(0, f.find('_'));
+    });
 
 TEST(RawIO, SizeMismatchNamesExpectedAndActualBytes)
 {

@@ -81,6 +81,24 @@ inline void writeText(const std::string& path, const std::string& text)
     os << text;
 }
 
+/// @brief Where a real volume (e.g. "neghip_64x64x64_uint8.raw") is: the project's data/ (what
+/// scripts/setup.sh obtains) or the shared data beside a development checkout; "" if neither
+/// has it, and the test that needs it skips naming the file.
+inline std::string realVolumePath(const std::string& file)
+{
+    for (const char* dir : {BCCVDB_PROJECT_DATA_DIR, BCCVDB_SHARED_DATA_DIR}) {
+        const std::filesystem::path p = std::filesystem::path(dir) / file;
+        if (std::filesystem::exists(p)) return p.string();
+    }
+    return {};
+}
+
+/// The folders realVolumePath looks in, for skip messages.
+inline std::string realVolumeFolders()
+{
+    return std::string("looked in ") + BCCVDB_PROJECT_DATA_DIR + " and " + BCCVDB_SHARED_DATA_DIR;
+}
+
 #ifdef BCCVDB_TOOL
 /// What a run of the vdb_bcc tool did.
 struct ToolRun {
