@@ -2,7 +2,12 @@
 // run so that the ratios are fair on a noisy machine (issue 5).
 //
 // usage: bccvdb_bench [-w W1,W2,W3,scaling] [-r REPS] [-m mc,mt,mmo,mmh] [-radii 100,200,400,800]
-//                     [-check]
+//                     [-check] [-targets]
+//
+// -targets runs what the README's promises need (W1, W2 with mt, mmo, mmh; scaling over radii
+// 100 to 1200 with every BCC method), prints one line per promise, e.g.
+//   target W2 mmh time<=0.50x volumeToMesh: 0.41 ok
+// and exits 1 when one is missed. A change to an extraction or resampling hot path reruns it.
 //
 // Workloads
 //   W1 dense    Marschner–Lobb, Cartesian 256³ against BCC 181×181×362 sampled independently,
@@ -312,7 +317,29 @@ struct Settings {
     bool oneThread = true; ///< also time at 1 thread (the scaling tables skip it)
     std::vector<Method> methods = {Method::MT, Method::MMO, Method::MMH};
     bool mc = true;
+    bool targets = false; ///< -targets: the rows the README's promises need, then the verdicts
 };
+
+/// The README's promises, checked against a run: each a measured figure and its bound.
+struct Target {
+    std::string name;
+    double value = 0.0, limit = 0.0;
+    bool atLeast = false; ///< the figure must reach the limit (speed-ups), not stay below it
+    bool met() const { return atLeast ? value >= limit : value <= limit; }
+};
+std::vector<Target> gTargets;
+
+/// Bounds per method against volumeToMesh at 2 threads (time, peak heap) and speed-ups.
+struct MethodTargets {
+    double time = 0.0, heap = 0.0, speedUp = 0.0; ///< 0: no promise
+};
+MethodTargets targetsFor(const std::string& method)
+{
+    if (method == "mmh") return {0.50, 1.00, 1.80};
+    if (method == "mmo") return {0.80, 1.00, 0.0};
+    if (method == "mt") return {1.00, 1.20, 1.80};
+    return {};
+}
 
 double timeOnce(Row& r, int threads, MeshSummary* out = nullptr)
 {
@@ -421,6 +448,49 @@ void printTable(const std::string& title, const std::vector<Row>& rows, const Se
     std::fflush(stdout);
 }
 
+/// The promises one table's rows carry (workload @a tag: "W1", "W2" or "r1200"); speed-ups
+/// only where the 1-thread times were taken.
+void addTargets(const std::string& tag, const std::vector<Row>& rows, bool timeOnly)
+{
+    const Row* ref = nullptr;
+    for (const Row& r : rows) {
+        if (r.reference) ref = &r;
+    }
+    if (!ref) return;
+    char name[160];
+    for (const Row& r : rows) {
+        if (!r.ours) continue;
+        const MethodTargets t = targetsFor(r.label);
+        if (t.time > 0 && (!timeOnly || r.label == "mmh")) {
+            std::snprintf(name, sizeof name, "%s %s time<=%.2fx volumeToMesh", tag.c_str(), r.label.c_str(), t.time);
+            gTargets.push_back({name, median(r.t2) / median(ref->t2), t.time});
+        }
+        if (timeOnly) continue;
+        if (t.heap > 0 && ref->heapMiB > 0) {
+            std::snprintf(name, sizeof name, "%s %s peak heap<=%.2fx volumeToMesh", tag.c_str(), r.label.c_str(), t.heap);
+            gTargets.push_back({name, r.heapMiB / ref->heapMiB, t.heap});
+        }
+        if (t.speedUp > 0 && !r.t1.empty()) {
+            std::snprintf(name, sizeof name, "%s %s speed-up 1->2 threads>=%.2f", tag.c_str(), r.label.c_str(), t.speedUp);
+            gTargets.push_back({name, median(r.t1) / median(r.t2), t.speedUp, true});
+        }
+    }
+}
+
+/// Print every target; false if one is missed.
+bool reportTargets()
+{
+    bool all = true;
+    std::printf("\n");
+    for (const Target& t : gTargets) {
+        std::printf("target %s: %.2f %s\n", t.name.c_str(), t.value, t.met() ? "ok" : "MISSED");
+        all = all && t.met();
+    }
+    std::printf("%zu targets, %s\n", gTargets.size(), all ? "all met" : "some missed");
+    std::fflush(stdout);
+    return all;
+}
+
 std::vector<Row> bccRows(const std::string& input, std::shared_ptr<const BccFloatGrid> g, double iso,
     const Settings& s)
 {
@@ -452,6 +522,7 @@ void workloadDense(const Settings& s)
     for (Row& r : bccRows("bcc 181x181x362", bcc, 0.5, s)) rows.push_back(std::move(r));
     measure(rows, s);
     printTable("W1 dense: Marschner-Lobb, iso 0.5", rows, s);
+    addTargets("W1", rows, false);
 }
 
 struct Spheres {
@@ -482,6 +553,7 @@ void workloadSparse(const Settings& s)
     for (Row& r : bccRows("bcc r400", sp.bcc, 0.0, s)) rows.push_back(std::move(r));
     measure(rows, s);
     printTable("W2 sparse: level-set sphere r 400, iso 0", rows, s);
+    addTargets("W2", rows, false);
 }
 
 void workloadReal(const Settings& s)
@@ -553,8 +625,10 @@ void workloadScaling(const Settings& s, const std::vector<int>& radii)
     Settings sc = s;
     sc.oneThread = false;
     sc.mc = false;
-    // mt and mmh bracket the BCC methods; mmo would add a minute at r = 800.
-    sc.methods.erase(std::remove(sc.methods.begin(), sc.methods.end(), Method::MMO), sc.methods.end());
+    // mt and mmh bracket the BCC methods; mmo would add a minute at r = 800 (-targets keeps it).
+    if (!s.targets) {
+        sc.methods.erase(std::remove(sc.methods.begin(), sc.methods.end(), Method::MMO), sc.methods.end());
+    }
     std::map<std::string, std::vector<double>> times, tris, samples;
     std::vector<std::string> order;
     for (int radius : radii) {
@@ -566,6 +640,7 @@ void workloadScaling(const Settings& s, const std::vector<int>& radii)
         for (Row& r : bccRows("bcc " + tag, sp.bcc, 0.0, sc)) rows.push_back(std::move(r));
         measure(rows, sc);
         printTable("scaling: level-set sphere " + tag + ", iso 0, 2 threads", rows, sc);
+        addTargets(tag, rows, true);
         for (const Row& r : rows) {
             if (!times.count(r.label)) order.push_back(r.label);
             times[r.label].push_back(median(r.t2));
@@ -582,6 +657,10 @@ void workloadScaling(const Settings& s, const std::vector<int>& radii)
     for (const std::string& m : order) {
         std::printf("%-13s %16.3f %16.3f %18.3f\n", m.c_str(), logLogSlope(tris[m], times[m]),
             logLogSlope(samples[m], times[m]), logLogSlope(samples[m], tris[m]));
+        if (m != "volumeToMesh") {
+            gTargets.push_back({"scaling " + m + " exponent time~triangles^b, b<=1.10",
+                logLogSlope(tris[m], times[m]), 1.10});
+        }
     }
     std::fflush(stdout);
 }
@@ -601,7 +680,7 @@ int usage(const char* argv0)
 {
     std::fprintf(stderr,
         "usage: %s [-w W1,W2,W3,scaling] [-r REPS (>= 1, default 5)] [-m mc,mt,mmo,mmh]\n"
-        "          [-radii 100,200,400,800] [-check]\n",
+        "          [-radii 100,200,400,800] [-check] [-targets]\n",
         argv0);
     return 2;
 }
@@ -635,6 +714,12 @@ int main(int argc, char** argv)
             for (const std::string& r : split(argv[++i])) radii.push_back(std::atoi(r.c_str()));
         } else if (a == "-check") {
             s.check = true;
+        } else if (a == "-targets") {
+            s.targets = true;
+            s.mc = false;
+            s.methods = {Method::MT, Method::MMO, Method::MMH};
+            workloads = {"W1", "W2", "scaling"};
+            radii = {100, 200, 400, 800, 1200};
         } else {
             return usage(argv[0]);
         }
@@ -677,5 +762,6 @@ int main(int argc, char** argv)
         std::fclose(f);
     }
     std::printf("\ntotal %.1f s, load average %.2f at the end\n", secondsSince(t0), load);
+    if (s.targets) return reportTargets() ? 0 : 1;
     return 0;
 }

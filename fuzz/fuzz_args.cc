@@ -12,7 +12,7 @@
 
 #include <bccvdb/Method.h>
 #include <bccvdb/RawIO.h>
-#include <bccvdb/ResourceLimits.h>
+#include <bccvdb/MemoryBudget.h>
 
 #include <algorithm>
 #include <cmath>

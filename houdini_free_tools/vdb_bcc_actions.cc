@@ -10,7 +10,7 @@
 #include <bccvdb/PaperExperiment.h>
 #include <bccvdb/RawIO.h>
 #include <bccvdb/Resample.h>
-#include <bccvdb/ResourceLimits.h>
+#include <bccvdb/MemoryBudget.h>
 #include <bccvdb/Sweep.h>
 #include <bccvdb/Synthetic.h>
 #include <bccvdb/VdbIO.h>

@@ -13,6 +13,7 @@
 
 #include <bccvdb/CaseTables.h>
 #include <bccvdb/Extract.h>
+#include <bccvdb/MemoryBudget.h>
 
 #include <openvdb/tree/ValueAccessor.h>
 
@@ -42,6 +43,16 @@
 
 namespace bccvdb {
 namespace detail {
+
+/// @brief Passes over candidate blocks that classify cells, started by this thread: the
+/// extractor's count and generate passes and the sweep's one pass each add one. A caller takes
+/// the difference around a call (ExtractionStats::cellPasses), so any pass a change slips in
+/// beside the extraction's own (a pre-check, a second count) shows up in the tests.
+inline std::uint64_t& cellPassCounter()
+{
+    static thread_local std::uint64_t passes = 0;
+    return passes;
+}
 
 using openvdb::Coord;
 using openvdb::Vec3d;
@@ -334,8 +345,11 @@ struct BlockScan {
     std::vector<CandidateRegion> regionInfo;           ///< per candidate
     std::vector<ValueRange> ownRange;                  ///< per candidate: its region, all lattices
 
-    /// @param iso  when given, every leaf's below bits are computed for this isovalue
-    BlockScan(const TreeT& primary, const TreeT* secondary, const double* iso = nullptr)
+    /// @param iso      when given, every leaf's below bits are computed for this isovalue
+    /// @param purpose  what the scan is for, e.g. "meshing with mt at isovalue 0", for the
+    ///                 message of a refusal (its tables are checked against the memory bound)
+    BlockScan(const TreeT& primary, const TreeT* secondary, const double* iso, const std::string& purpose)
+        : mPurpose(purpose)
     {
         numLattices = secondary ? 2 : 1;
         trees[0] = &primary;
@@ -436,6 +450,12 @@ private:
     void summarise(int l, const char* latticeLabel, std::vector<BlockKey>& leafKeys)
     {
         const TreeT& t = *trees[l];
+        // What this lattice's summaries take, per leaf, before any of them is allocated.
+        const std::uint64_t perLeaf = sizeof(const LeafT*) + sizeof(std::pair<BlockKey, std::uint32_t>) +
+                                      sizeof(const ValueT*) + sizeof(ValueRange) + sizeof(LeafBits) +
+                                      sizeof(BlockKey) + sizeof(int);
+        checkAllocation(saturatingMul(t.leafCount(), perLeaf),
+            mPurpose + " (the block scan of " + std::to_string(t.leafCount()) + " " + latticeLabel + " leaves)");
         std::vector<const LeafT*> list;
         list.reserve(t.leafCount());
         t.getNodes(list);
@@ -577,8 +597,10 @@ private:
             mTileBorder = {};
         }
         keys = dilateSorted(dilateSorted(dilateSorted(seeds, kKeyZ), kKeyY), kKeyX);
-        nb = neighbourTable(keys);
         const size_t n = keys.size();
+        checkAllocation(saturatingMul(n, sizeof(std::array<std::int32_t, 27>) + sizeof(CandidateRegion) + sizeof(ValueRange)),
+            mPurpose + " (the block scan's table of " + std::to_string(n) + " candidate blocks)");
+        nb = neighbourTable(keys);
         regionInfo.assign(n, CandidateRegion());
         for (int l = 0; l < numLattices; ++l) {
             size_t j = 0;
@@ -610,6 +632,7 @@ private:
     }
 
     std::vector<BlockKey> mTileBorder;
+    std::string mPurpose;
 };
 
 // ---------------------------------------------------------------------------------------------

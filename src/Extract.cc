@@ -11,6 +11,9 @@
 //      (whose canonical sample lies in the block) that any visited block's cells use: the
 //      cells of the neighbouring anchors are classified too, so no block needs another's
 //      results and nothing is stored but the owned edges' ids.
+//   (check: the counts are exact, so the mesh's bytes are checked against the memory bound
+//    here, before the output is allocated: MemoryBudget.h. Every table above is checked the
+//    same way where it is allocated, from its own element sizes.)
 //   3. number: the global point order is the order of (x, y, z, slot) of the edges. Within one
 //      block's (x, y) row of owned edges that order is the bit order; the rows of all blocks
 //      are ordered (block x, x, block y, y, block z), so prefix sums over per-row counts give
@@ -20,7 +23,7 @@
 //      says, so the output is identical for any thread count.
 #include "CellBlocks.h"
 
-#include <bccvdb/ResourceLimits.h>
+#include <bccvdb/MemoryBudget.h>
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_invoke.h>
@@ -229,8 +232,14 @@ struct Owners {
     std::vector<std::uint32_t> foreignDirections; ///< neighbours owning this block's corners
     std::vector<std::uint32_t> cellsVisited, cellsIntersected;
 
-    void resize(size_t n)
+    /// Bytes per owner of the tables below.
+    static constexpr std::uint64_t kBytesPerOwner = sizeof(const std::uint16_t*) + 65 * sizeof(std::uint16_t) +
+                                                    64 * sizeof(std::uint32_t) + 4 * sizeof(std::uint32_t);
+
+    void resize(size_t n, const std::string& purpose)
     {
+        checkAllocation(saturatingMul(n, kBytesPerOwner),
+            purpose + " (the extractor's tables of " + std::to_string(n) + " blocks)");
         ids.assign(n, nullptr);
         rowOffset.allocate(n * 65); // written in full by the count pass
         rowStart.allocate(n * 64);  // and by the numbering
@@ -786,7 +795,7 @@ struct Extractor {
         } else {
             ownerNb = neighbourTable(ownerKeys);
         }
-        owners.resize(ownerKeys.size());
+        owners.resize(ownerKeys.size(), purpose);
     }
 
     template<typename Fn>
@@ -799,8 +808,12 @@ struct Extractor {
             });
     }
 
+    std::uint64_t* passes = nullptr; ///< the caller's cellPassCounter()
+    std::string purpose;             ///< for refusals: "meshing with ... at isovalue ..."
+
     void countAll()
     {
+        ++*passes;
         switch (cells.front().nv) {
         case 4: forEachOwner([&](size_t o, Accessor* acc) { count<4>(o, acc); }); break;
         case 6: forEachOwner([&](size_t o, Accessor* acc) { count<6>(o, acc); }); break;
@@ -811,6 +824,7 @@ struct Extractor {
 
     void generateAll(PolygonMesh& mesh, const std::vector<size_t>& triBase)
     {
+        ++*passes;
         auto run = [&](auto nvTag) {
             constexpr int NV = decltype(nvTag)::value;
             forEachOwner([&](size_t o, Accessor* acc) {
@@ -859,8 +873,11 @@ PolygonMesh extractImpl(const TreeT& primaryTree, const TreeT* secondaryTree,
 
     PolygonMesh mesh;
     ExtractionStats st;
+    std::uint64_t* passes = &cellPassCounter(); // the caller's, whichever thread runs the passes
     auto run = [&] {
-        const BlockScan<TreeT> scan(primaryTree, secondaryTree, &iso);
+        std::ostringstream purpose;
+        purpose << "meshing with " << methodName(method) << " at isovalue " << iso;
+        const BlockScan<TreeT> scan(primaryTree, secondaryTree, &iso, purpose.str());
         const size_t nc = scan.size();
 
         // Pass 1 (end): which candidates are visited.
@@ -883,6 +900,8 @@ PolygonMesh extractImpl(const TreeT& primaryTree, const TreeT* secondaryTree,
 
         Extractor<TreeT> ex(scan, xform, iso, options.boundary, cells);
         ex.countVisited = stats != nullptr;
+        ex.passes = passes;
+        ex.purpose = purpose.str();
         ex.setOwners(keys, cand, std::vector<std::uint8_t>(keys.size(), 1), true);
         ex.countAll();
         const std::vector<BlockKey> missing = ex.missingOwners();
@@ -918,10 +937,22 @@ PolygonMesh extractImpl(const TreeT& primaryTree, const TreeT* secondaryTree,
             st.cellsVisited += ex.owners.cellsVisited[o];
             st.cellsIntersected += ex.owners.cellsIntersected[o];
         }
+        // The counts are exact: check the mesh against the memory bound before allocating it.
+        std::uint64_t points = 0;
+        for (size_t o = 0; o < no; ++o) points += ex.owners.rows(o)[64];
+        {
+            const std::uint64_t bytes = saturatingAdd(saturatingMul(triBase.back(), sizeof(openvdb::Vec3I)),
+                saturatingMul(points, sizeof(openvdb::Vec3s)));
+            if (bytes > 0) {
+                std::ostringstream what;
+                what << purpose.str() << " (" << triBase.back() << " triangles, " << points << " points)";
+                checkAllocation(bytes, what.str());
+            }
+        }
         // Zero-filling the output is serial; do the two arrays and the numbering side by side.
         tbb::parallel_invoke([&] { resizeForWriting(mesh.triangles, triBase.back()); },
             [&] {
-                const std::uint64_t points = ex.number();
+                ex.number();
                 resizeForWriting(mesh.points, size_t(points));
             });
         ex.generateAll(mesh, triBase);
@@ -949,18 +980,22 @@ PolygonMesh extractIsosurface(const BccGrid<TreeT>& grid, double isovalue, Metho
             std::string("method '") + methodName(method) +
                 "' meshes Cartesian grids; a BCC volume takes mt, mo, mo3b, moavg, mmo or mmh");
     }
-    checkExtractionMemory(grid, isovalue, method, options);
-    return extractImpl(grid.primary().tree(), &grid.secondary().tree(), grid.primary().transform(),
-        isovalue, method, stats, options);
+    const std::uint64_t passesBefore = cellPassCounter();
+    PolygonMesh mesh = extractImpl(grid.primary().tree(), &grid.secondary().tree(),
+        grid.primary().transform(), isovalue, method, stats, options);
+    if (stats) stats->cellPasses = cellPassCounter() - passesBefore;
+    return mesh;
 }
 
 template<typename GridT>
 PolygonMesh marchingCubes(const GridT& grid, double isovalue, ExtractionStats* stats,
     const ExtractionOptions& options)
 {
-    checkMarchingCubesMemory(grid, isovalue, options);
-    return extractImpl<typename GridT::TreeType>(
+    const std::uint64_t passesBefore = cellPassCounter();
+    PolygonMesh mesh = extractImpl<typename GridT::TreeType>(
         grid.tree(), nullptr, grid.transform(), isovalue, Method::MC, stats, options);
+    if (stats) stats->cellPasses = cellPassCounter() - passesBefore;
+    return mesh;
 }
 
 template PolygonMesh extractIsosurface(const BccGrid<openvdb::FloatTree>&, double, Method,

@@ -2,7 +2,8 @@
 #include <bccvdb/RawIO.h>
 
 #include <bccvdb/AtomicFile.h>
-#include <bccvdb/ResourceLimits.h>
+#include <bccvdb/MemoryBudget.h>
+#include <bccvdb/TreeMemory.h>
 
 #include <openvdb/Exceptions.h>
 
@@ -168,9 +169,32 @@ std::optional<RawFormat> rawFormatFromFileName(const std::string& path)
     return RawFormat{*dims, *type};
 }
 
+std::uint64_t estimateRawImportBytes(const openvdb::Coord& dims, RawType type, RawImport into)
+{
+    if (dims.x() <= 0 || dims.y() <= 0 || dims.z() <= 0) return 0;
+    const std::uint64_t n = saturatingMul(saturatingMul(std::uint64_t(dims.x()), std::uint64_t(dims.y())), std::uint64_t(dims.z()));
+    const std::uint64_t file = saturatingMul(n, rawTypeBytes(type));
+    const std::uint64_t floats = saturatingMul(n, sizeof(float));
+    if (into == RawImport::Array) return saturatingAdd(file, floats);
+    std::uint64_t grids = 0;
+    auto addGrid = [&](int planes) {
+        if (planes <= 0) return;
+        grids = saturatingAdd(grids, estimateDenseFloatGridBytes(openvdb::CoordBBox(
+                                  openvdb::Coord(0), openvdb::Coord(dims.x() - 1, dims.y() - 1, planes - 1))));
+    };
+    if (into == RawImport::Bcc) {
+        addGrid((dims.z() + 1) / 2);
+        addGrid(dims.z() / 2);
+    } else {
+        addGrid(dims.z());
+    }
+    // Reading holds the file's bytes and the floats; building, the floats and the grids.
+    return saturatingAdd(floats, std::max(file, grids));
+}
+
 namespace {
 
-/// @brief readRawArray, refusing what would not fit in memory (see ResourceLimits.h) once the
+/// @brief readRawArray, refusing what would not fit in memory (see MemoryBudget.h) once the
 /// file is known to be the right size and before anything is allocated: with a wrong size the
 /// file is what is wrong, whatever memory the step would take.
 std::vector<float> readSamples(

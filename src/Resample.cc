@@ -4,7 +4,8 @@
 // input: only output leaves within a kernel radius of active input are visited.
 #include <bccvdb/Resample.h>
 
-#include <bccvdb/ResourceLimits.h>
+#include <bccvdb/MemoryBudget.h>
+#include <bccvdb/TreeMemory.h>
 
 #include <openvdb/tree/LeafManager.h>
 #include <openvdb/tree/ValueAccessor.h>
@@ -12,6 +13,7 @@
 #include <tbb/blocked_range.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
+#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <array>
@@ -120,8 +122,6 @@ struct AxisTable {
     std::vector<int> start;           ///< input index of the first tap
     std::vector<int> count;           ///< number of taps (all inside the kernel's support)
     std::vector<double> weight;       ///< kMaxTaps per entry, summing to 1
-    std::vector<int> nearest;         ///< input index nearest to u(o)
-    std::vector<double> nearestDist2; ///< (u(o) − nearest)²
 
     int entry(int o) const { return o - first; }
     const double* weights(int e) const { return &weight[size_t(e) * kMaxTaps]; }
@@ -136,14 +136,10 @@ AxisTable makeAxisTable(
     t.start.resize(size_t(t.size));
     t.count.resize(size_t(t.size));
     t.weight.assign(size_t(t.size) * kMaxTaps, 0.0);
-    t.nearest.resize(size_t(t.size));
-    t.nearestDist2.resize(size_t(t.size));
     for (int e = 0; e < t.size; ++e) {
         const double u = (double(first + e) + outOffset) * ratio - inOffset;
         double* w = &t.weight[size_t(e) * kMaxTaps];
         const int n = int(std::floor(u + 0.5));
-        t.nearest[size_t(e)] = n;
-        t.nearestDist2[size_t(e)] = (u - n) * (u - n);
         switch (kernel.filter) {
         case ResampleFilter::Nearest:
             t.start[size_t(e)] = n;
@@ -188,7 +184,7 @@ AxisTable makeAxisTable(
 // Per-leaf accumulation
 
 /// What one output leaf gathers before it is written: the weighted sum, whether any active
-/// input was read, and the value of the nearest input sample (for inactive outputs).
+/// input was read, and (pointwise BCC → Cartesian only) the nearest sample's value and distance.
 struct LeafAccum {
     std::array<double, kLeafSize> sum;
     std::array<std::uint8_t, kLeafSize> active;
@@ -267,8 +263,7 @@ void gatherBlock(AccessorT& acc, const CoordBBox& box, std::vector<ValueT>& valu
 
 /// @brief Add `scale ×` the separable resampling of one cubic input lattice to the output
 /// leaf at @a origin: x pass, y pass, z pass over the gathered block. Activity is propagated
-/// through the same passes (an output is active when any tap of its support is), and the
-/// nearest input value is kept where that input sample is nearer than what @a out holds.
+/// through the same passes (an output is active when any tap of its support is).
 template <typename AccessorT, typename ValueT>
 void accumulateSeparable(AccessorT& acc, const std::array<const AxisTable*, 3>& tables,
     const Coord& origin, double scale, LeafAccum& out, Scratch<ValueT>& s)
@@ -348,26 +343,6 @@ void accumulateSeparable(AccessorT& acc, const std::array<const AxisTable*, 3>& 
                 const int offset = (q << 6) | (r << 3) | p;
                 out.sum[size_t(offset)] += scale * v;
                 out.active[size_t(offset)] |= a;
-            }
-        }
-    }
-    // Nearest input sample (for the inactive outputs).
-    for (int q = 0; q < kLeafDim; ++q) {
-        const size_t ex = size_t(e0[0] + q);
-        for (int r = 0; r < kLeafDim; ++r) {
-            const size_t ey = size_t(e0[1] + r);
-            for (int p = 0; p < kLeafDim; ++p) {
-                const size_t ez = size_t(e0[2] + p);
-                const double d2 = tx.nearestDist2[ex] + ty.nearestDist2[ey] + tz.nearestDist2[ez];
-                const int offset = (q << 6) | (r << 3) | p;
-                if (d2 < out.nearestDist2[size_t(offset)]) {
-                    const size_t src =
-                        (size_t(tx.nearest[ex] - lo[0]) * ny + size_t(ty.nearest[ey] - lo[1])) *
-                            nz +
-                        size_t(tz.nearest[ez] - lo[2]);
-                    out.nearestDist2[size_t(offset)] = d2;
-                    out.nearestValue[size_t(offset)] = double(s.values[src]);
-                }
             }
         }
     }
@@ -574,7 +549,10 @@ struct Rounding {
     double min = 0.0, max = 0.0;
 };
 
-/// Build the output leaf from an accumulated leaf, or nullptr if no sample is active.
+/// @brief Build the output leaf from an accumulated leaf, or nullptr if no sample is active.
+/// Its inactive samples hold the background: a value that looks like data there would be read by
+/// every cell that reaches the leaf's edge (an extractor reads inactive vertices' values), and
+/// would leave the surface of an object that meets the box open there.
 template <typename LeafT>
 LeafT* makeLeaf(const Coord& origin, const LeafAccum& acc, const CoordBBox* clip,
     const Rounding& rounding, typename LeafT::ValueType background)
@@ -583,22 +561,11 @@ LeafT* makeLeaf(const Coord& origin, const LeafAccum& acc, const CoordBBox* clip
     LeafT* leaf = nullptr;
     for (int n = 0; n < kLeafSize; ++n) {
         const Coord ijk = origin + Coord(n >> 6, (n >> 3) & 7, n & 7);
-        const bool on = acc.active[size_t(n)] && (!clip || clip->isInside(ijk));
-        if (on && !leaf) {
-            leaf = new LeafT(origin, background, false);
-            // Earlier (inactive) samples of this leaf.
-            for (int m = 0; m < n; ++m) {
-                leaf->setValueOnly(openvdb::Index(m), ValueT(acc.nearestValue[size_t(m)]));
-            }
-        }
-        if (!leaf) continue;
-        if (on) {
-            double v = acc.sum[size_t(n)];
-            if (rounding.enabled) v = std::min(rounding.max, std::max(rounding.min, std::round(v)));
-            leaf->setValueOn(openvdb::Index(n), ValueT(v));
-        } else {
-            leaf->setValueOnly(openvdb::Index(n), ValueT(acc.nearestValue[size_t(n)]));
-        }
+        if (!acc.active[size_t(n)] || (clip && !clip->isInside(ijk))) continue;
+        if (!leaf) leaf = new LeafT(origin, background, false);
+        double v = acc.sum[size_t(n)];
+        if (rounding.enabled) v = std::min(rounding.max, std::max(rounding.min, std::round(v)));
+        leaf->setValueOn(openvdb::Index(n), ValueT(v));
     }
     return leaf;
 }
@@ -619,6 +586,51 @@ void insertLeaves(TreeT& tree, std::vector<typename TreeT::LeafNodeType*>& leave
         if (leaf) tree.addLeaf(leaf);
     }
     leaves.clear();
+}
+
+// ---------------------------------------------------------------------------------------------
+// The plan: which output leaves each output tree may get, computed once, then checked against the
+// memory bound (MemoryBudget.h) and executed. Its estimate counts what executing it allocates.
+
+/// Distinct aligned blocks of 2^log2 voxels per side among leaf origins.
+std::uint64_t distinctBlocks(const std::vector<Coord>& origins, int log2)
+{
+    std::vector<Coord> b;
+    b.reserve(origins.size());
+    for (const Coord& c : origins) b.emplace_back(c.x() >> log2, c.y() >> log2, c.z() >> log2);
+    std::sort(b.begin(), b.end());
+    return std::uint64_t(std::unique(b.begin(), b.end()) - b.begin());
+}
+
+/// @brief Peak heap of building one output tree from its candidate leaves: every candidate
+/// may become a leaf, under the internal nodes the candidates need; the leaf pointers; and
+/// @a tableSets weight tables (AxisTable) over the candidates' span on each axis.
+template <typename TreeT>
+std::uint64_t outputTreeBytes(const std::vector<Coord>& origins, int tableSets)
+{
+    using LeafT = typename TreeT::LeafNodeType;
+    if (origins.empty()) return 0;
+    const TreeNodeCounts nodes{origins.size(), distinctBlocks(origins, 7), distinctBlocks(origins, 12)};
+    std::uint64_t bytes = saturatingAdd(treeBytes<TreeT>(nodes), saturatingMul(origins.size(), sizeof(LeafT*)));
+    std::uint64_t span = 0;
+    for (int a = 0; a < 3; ++a) {
+        const auto r = leafSpan(origins, a);
+        span += std::uint64_t(r.second - r.first + 1);
+    }
+    const std::uint64_t perEntry = 2 * sizeof(int) + kMaxTaps * sizeof(double);
+    return saturatingAdd(bytes, saturatingMul(span, std::uint64_t(tableSets) * perEntry));
+}
+
+/// @brief Per worker thread: its LeafAccum and the Scratch of accumulateSeparable, whose
+/// gathered block spans a leaf of outputs plus the kernel's support on each axis.
+template <typename ValueT> std::uint64_t workerBytes(double ratio, double radius)
+{
+    const std::uint64_t side = std::uint64_t(std::ceil(kLeafDim * ratio + 2.0 * radius)) + 2;
+    const std::uint64_t block = side * side * side;
+    const std::uint64_t perThread = sizeof(LeafAccum) + sizeof(Scratch<ValueT>) +
+                                    block * (sizeof(ValueT) + 1) + // values, on
+                                    2 * kLeafDim * side * side * (sizeof(double) + 1); // c1/a1, c2/a2
+    return saturatingMul(std::uint64_t(std::max(1, tbb::this_task_arena::max_concurrency())), perThread);
 }
 
 Kernel checkedKernel(const ResampleOptions& options)
@@ -751,6 +763,46 @@ openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box)
     return CoordBBox(lo, hi);
 }
 
+namespace {
+
+/// @brief What resampleToBcc will make: per output lattice the candidate leaves (clipped as
+/// the output will be), and the peak heap of building both trees from them.
+struct BccPlan {
+    std::array<std::vector<Coord>, 2> origins; ///< per lattice, sorted
+    std::array<CoordBBox, 2> clip;             ///< per lattice; used with clipToBox
+    std::uint64_t peakBytes = 0;
+};
+
+template <typename TreeT>
+BccPlan planResampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOptions& options, const Kernel& kernel)
+{
+    BccPlan plan;
+    const CoordBBox active = input.evalActiveVoxelBoundingBox();
+    if (active.empty()) return plan;
+    std::vector<CoordBBox> regions;
+    activeRegions(input.tree(), regions);
+    const BccBox box = bccBoxForCartesianBox(active);
+    plan.clip = {box.primary, box.secondary};
+    std::uint64_t trees = 0;
+    for (int l = 0; l < 2; ++l) {
+        if (options.clipToBox && plan.clip[size_t(l)].empty()) continue;
+        plan.origins[size_t(l)] = candidateLeaves(regions, kernel.supportRadius(), kSqrt2, l ? 0.5 : 0.0,
+            0.0, options.clipToBox ? &plan.clip[size_t(l)] : nullptr);
+        // Both trees are held at the end (with one lattice's tables and pointers, counted twice).
+        trees = saturatingAdd(trees, outputTreeBytes<TreeT>(plan.origins[size_t(l)], 1));
+    }
+    plan.peakBytes = saturatingAdd(trees, workerBytes<typename TreeT::ValueType>(1.0 / kSqrt2, kernel.supportRadius()));
+    return plan;
+}
+
+} // namespace
+
+template <typename TreeT>
+std::uint64_t estimateResampleToBccBytes(const openvdb::Grid<TreeT>& input, const ResampleOptions& options)
+{
+    return planResampleToBcc(input, options, checkedKernel(options)).peakBytes;
+}
+
 template <typename TreeT>
 BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOptions& options)
 {
@@ -758,7 +810,8 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
     using LeafT = typename TreeT::LeafNodeType;
     const Kernel kernel = checkedKernel(options);
     const double h = axisAlignedVoxelSize(input.transform(), "Cartesian input");
-    checkAllocation(estimateResampleToBccBytes(input, options),
+    const BccPlan plan = planResampleToBcc(input, options, kernel);
+    checkAllocation(plan.peakBytes,
         "resampling " + gridText(input.getName(), input.evalActiveVoxelBoundingBox(), "voxels") +
             " to BCC");
     const TreeT& in = input.tree();
@@ -772,17 +825,11 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
     const bool integral = stats.allInteger && bg == std::floor(bg);
     const Rounding rounding = roundingFor(options, integral, stats.min, stats.max);
 
-    std::vector<CoordBBox> regions;
-    activeRegions(in, regions);
-    const BccBox box = bccBoxForCartesianBox(input.evalActiveVoxelBoundingBox());
-
     for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
-        const double outOffset = l == Lattice::Primary ? 0.0 : 0.5;
-        const CoordBBox& latticeBox = l == Lattice::Primary ? box.primary : box.secondary;
-        if (options.clipToBox && latticeBox.empty()) continue;
-        const CoordBBox* clip = options.clipToBox ? &latticeBox : nullptr;
-        const std::vector<Coord> origins =
-            candidateLeaves(regions, kernel.supportRadius(), kSqrt2, outOffset, 0.0, clip);
+        const size_t li = l == Lattice::Primary ? 0 : 1;
+        const double outOffset = li ? 0.5 : 0.0;
+        const CoordBBox* clip = options.clipToBox ? &plan.clip[li] : nullptr;
+        const std::vector<Coord>& origins = plan.origins[li];
         if (origins.empty()) continue;
         std::array<AxisTable, 3> tables;
         for (int a = 0; a < 3; ++a) {
@@ -811,6 +858,49 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
     return out;
 }
 
+namespace {
+
+/// @brief What resampleToCartesian will make: the candidate leaves of its one output tree,
+/// from both input lattices, and the peak heap of building it.
+struct CartesianPlan {
+    std::vector<Coord> origins;
+    CoordBBox clip;
+    std::uint64_t peakBytes = 0;
+};
+
+template <typename TreeT>
+CartesianPlan planResampleToCartesian(const BccGrid<TreeT>& input, const ResampleOptions& options, const Kernel& kernel)
+{
+    CartesianPlan plan;
+    const BccBox in{input.activeIndexBBox(Lattice::Primary), input.activeIndexBBox(Lattice::Secondary)};
+    if (in.primary.empty() && in.secondary.empty()) return plan;
+    plan.clip = options.cartesianBox.empty() ? cartesianBoxForBccBox(in) : options.cartesianBox;
+    // Positions in primary index units are u = j/√2 (primary) and u = j/√2 − ½ (secondary).
+    // Linear and nearest read within one spacing of the point.
+    const double R = kernel.filter == ResampleFilter::Kaiser ? kernel.radius : 1.0;
+    for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
+        std::vector<CoordBBox> regions;
+        activeRegions(input.grid(l).tree(), regions);
+        const double inOffset = l == Lattice::Primary ? 0.0 : 0.5;
+        std::vector<Coord> o = candidateLeaves(
+            regions, R, 1.0 / kSqrt2, 0.0, inOffset, options.clipToBox ? &plan.clip : nullptr);
+        plan.origins.insert(plan.origins.end(), o.begin(), o.end());
+    }
+    std::sort(plan.origins.begin(), plan.origins.end());
+    plan.origins.erase(std::unique(plan.origins.begin(), plan.origins.end()), plan.origins.end());
+    plan.peakBytes = saturatingAdd(outputTreeBytes<TreeT>(plan.origins, 2),
+        workerBytes<typename TreeT::ValueType>(kSqrt2, R));
+    return plan;
+}
+
+} // namespace
+
+template <typename TreeT>
+std::uint64_t estimateResampleToCartesianBytes(const BccGrid<TreeT>& input, const ResampleOptions& options)
+{
+    return planResampleToCartesian(input, options, checkedKernel(options)).peakBytes;
+}
+
 template <typename TreeT>
 typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
     const BccGrid<TreeT>& input, const ResampleOptions& options)
@@ -820,7 +910,8 @@ typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
     using LeafT = typename TreeT::LeafNodeType;
     const Kernel kernel = checkedKernel(options);
     const double T = axisAlignedVoxelSize(input.primary().transform(), "BCC primary");
-    checkAllocation(estimateResampleToCartesianBytes(input, options),
+    const CartesianPlan plan = planResampleToCartesian(input, options, kernel);
+    checkAllocation(plan.peakBytes,
         "resampling " +
             gridText(input.name(), input.activeIndexBBox(Lattice::Primary), "primary samples") +
             " to Cartesian");
@@ -840,28 +931,8 @@ typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
     const double bg = double(inP.background());
     const bool integral = stats.allInteger && bg == std::floor(bg);
     const Rounding rounding = roundingFor(options, integral, stats.min, stats.max);
-
-    CoordBBox clipBox = options.cartesianBox;
-    if (clipBox.empty()) {
-        clipBox = cartesianBoxForBccBox(BccBox{
-            input.activeIndexBBox(Lattice::Primary), input.activeIndexBBox(Lattice::Secondary)});
-    }
-    const CoordBBox* clip = options.clipToBox ? &clipBox : nullptr;
-
-    // Candidate output leaves from both lattices; positions in primary index units are
-    // u = j/√2 (primary) and u = j/√2 − ½ (secondary). Linear and nearest read within one
-    // spacing of the point.
-    const double R = kernel.filter == ResampleFilter::Kaiser ? kernel.radius : 1.0;
-    std::vector<Coord> origins;
-    for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
-        std::vector<CoordBBox> regions;
-        activeRegions(input.grid(l).tree(), regions);
-        const double inOffset = l == Lattice::Primary ? 0.0 : 0.5;
-        std::vector<Coord> o = candidateLeaves(regions, R, 1.0 / kSqrt2, 0.0, inOffset, clip);
-        origins.insert(origins.end(), o.begin(), o.end());
-    }
-    std::sort(origins.begin(), origins.end());
-    origins.erase(std::unique(origins.begin(), origins.end()), origins.end());
+    const CoordBBox* clip = options.clipToBox ? &plan.clip : nullptr;
+    const std::vector<Coord>& origins = plan.origins;
     if (origins.empty()) return out;
 
     std::array<AxisTable, 3> tablesP, tablesS;
@@ -906,6 +977,14 @@ template BccGrid<openvdb::DoubleTree> resampleToBcc<openvdb::DoubleTree>(
 template openvdb::FloatGrid::Ptr resampleToCartesian<openvdb::FloatTree>(
     const BccGrid<openvdb::FloatTree>&, const ResampleOptions&);
 template openvdb::DoubleGrid::Ptr resampleToCartesian<openvdb::DoubleTree>(
+    const BccGrid<openvdb::DoubleTree>&, const ResampleOptions&);
+template std::uint64_t estimateResampleToBccBytes<openvdb::FloatTree>(
+    const openvdb::FloatGrid&, const ResampleOptions&);
+template std::uint64_t estimateResampleToBccBytes<openvdb::DoubleTree>(
+    const openvdb::DoubleGrid&, const ResampleOptions&);
+template std::uint64_t estimateResampleToCartesianBytes<openvdb::FloatTree>(
+    const BccGrid<openvdb::FloatTree>&, const ResampleOptions&);
+template std::uint64_t estimateResampleToCartesianBytes<openvdb::DoubleTree>(
     const BccGrid<openvdb::DoubleTree>&, const ResampleOptions&);
 
 } // namespace bccvdb

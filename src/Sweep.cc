@@ -124,10 +124,13 @@ SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Meth
 
     Histogram total(K);
     std::uint64_t blocks = 0;
+    std::uint64_t& passes = cellPassCounter(); // the caller's, whichever thread runs the pass
     auto run = [&] {
         // Every pass, the scan's included, runs in the caller's arena.
-        const BlockScan<TreeT> scan(primaryTree, secondaryTree);
+        const BlockScan<TreeT> scan(primaryTree, secondaryTree, nullptr,
+            "sweeping " + std::to_string(K) + " isovalues with " + methodName(method));
         blocks = scan.size();
+        ++passes;
         total = tbb::parallel_reduce(tbb::blocked_range<size_t>(0, scan.size(), 4), Histogram(K),
             [&](const tbb::blocked_range<size_t>& range, Histogram h) { return body(scan, range, std::move(h)); },
             [](Histogram a, const Histogram& b) {

@@ -2,7 +2,10 @@
 // bccvdb source that includes OpenVDB's level-set tools headers.
 #include <bccvdb/Synthetic.h>
 
-#include <bccvdb/ResourceLimits.h>
+#include <bccvdb/MemoryBudget.h>
+#include <bccvdb/TreeMemory.h>
+
+#include <tbb/task_arena.h>
 
 #include <openvdb/tools/LevelSetSphere.h>
 #include <openvdb/tools/SignedFloodFill.h>
@@ -20,7 +23,140 @@ namespace bccvdb {
 
 namespace {
 
+using U64 = std::uint64_t;
+using openvdb::Vec3d;
+constexpr U64 kMax = kUnboundedBytes;
 constexpr double kPi = 3.14159265358979323846;
+U64 satAdd(U64 a, U64 b) { return saturatingAdd(a, b); }
+U64 satMul(U64 a, U64 b) { return saturatingMul(a, b); }
+U64 fromDouble(double v)
+{
+    return v >= 1.8e19 ? kMax : (v > 0.0 ? U64(std::ceil(v)) : 0);
+}
+using NodeCounts = TreeNodeCounts;
+
+std::int64_t floorDiv(std::int64_t a, std::int64_t b) // b > 0
+{
+    return a >= 0 ? a / b : -((-a + b - 1) / b);
+}
+
+// ----- sphere bands
+
+/// @brief Aligned boxes [b·B, b·B + B − 1]³ (index space) that meet the open shell
+/// r − w < |p − c| < r + w: a superset of the blocks holding an active sample of a narrow band
+/// of half-width w. Exact per column of blocks for up to 4M columns; past that a volume bound
+/// (every such block lies in the shell widened by its diagonal).
+U64 shellBlocks(const Vec3d& c, double r, double w, int B)
+{
+    const double ro = r + w, ri = r - w;
+    const double lo[3] = {std::floor(c.x() - ro), std::floor(c.y() - ro), std::floor(c.z() - ro)};
+    const double hi[3] = {std::ceil(c.x() + ro), std::ceil(c.y() + ro), std::ceil(c.z() + ro)};
+    const double span = (hi[0] - lo[0]) / B + 2.0;
+    if (span * span > double(1 << 22)) {
+        const double d = std::sqrt(3.0) * B;
+        const double inner = std::max(0.0, ri - d);
+        const double v = 4.0 / 3.0 * kPi * (std::pow(ro + d, 3) - std::pow(inner, 3));
+        return fromDouble(v / (double(B) * B * B));
+    }
+    // Distances of the voxel range [b·B, b·B + B − 1] from t along one axis: nearest, farthest.
+    auto near = [B](std::int64_t b, double t) {
+        return std::max({0.0, double(b * B) - t, t - double(b * B + B - 1)});
+    };
+    auto far = [B](std::int64_t b, double t) {
+        return std::max(std::abs(double(b * B) - t), std::abs(double(b * B + B - 1) - t));
+    };
+    // Rounding goes towards more blocks, by more than the float arithmetic of OpenVDB's sphere.
+    const double eps = 1e-6 * (ro + 1.0);
+    U64 total = 0;
+    for (std::int64_t bx = floorDiv(std::int64_t(lo[0]), B); bx <= floorDiv(std::int64_t(hi[0]), B);
+         ++bx) {
+        for (std::int64_t by = floorDiv(std::int64_t(lo[1]), B);
+             by <= floorDiv(std::int64_t(hi[1]), B); ++by) {
+            const double qNear =
+                near(bx, c.x()) * near(bx, c.x()) + near(by, c.y()) * near(by, c.y());
+            const double qFar = far(bx, c.x()) * far(bx, c.x()) + far(by, c.y()) * far(by, c.y());
+            if (qNear >= ro * ro + eps) continue;
+            // z blocks whose nearest point lies within the outer sphere...
+            const double hz = std::sqrt(std::max(0.0, ro * ro - qNear)) + eps;
+            const std::int64_t z0 = std::int64_t(std::floor((c.z() - hz - B + 1) / B)) + 1;
+            const std::int64_t z1 = std::int64_t(std::ceil((c.z() + hz) / B)) - 1;
+            if (z1 < z0) continue;
+            U64 n = U64(z1 - z0 + 1);
+            // ...less those whose farthest point lies within the inner one.
+            if (ri > 0.0 && qFar < ri * ri) {
+                const double hi2 = std::sqrt(ri * ri - qFar) - eps;
+                const std::int64_t i0 = std::int64_t(std::ceil((c.z() - hi2) / B));
+                const std::int64_t i1 = std::int64_t(std::floor((c.z() + hi2 - B + 1) / B));
+                if (i1 >= i0) n -= std::min<U64>(n, U64(i1 - i0 + 1));
+            }
+            total = satAdd(total, n);
+        }
+    }
+    return total;
+}
+
+NodeCounts shellNodes(const Vec3d& c, double r, double w)
+{
+    return {shellBlocks(c, r, w, 8), shellBlocks(c, r, w, 128), shellBlocks(c, r, w, 4096)};
+}
+
+bool sphereArgumentsValid(double radius, double spacing, double halfWidth)
+{
+    return radius > 0.0 && spacing > 0.0 && halfWidth > 0.0 && std::isfinite(radius) &&
+           std::isfinite(spacing) && std::isfinite(halfWidth);
+}
+
+U64 workerThreads()
+{
+    return U64(std::max(1, tbb::this_task_arena::max_concurrency()));
+}
+
+} // namespace
+
+std::uint64_t estimateCartesianLevelSetSphereBytes(
+    double radius, const openvdb::Vec3d& center, double voxelSize, double halfWidth)
+{
+    if (!sphereArgumentsValid(radius, voxelSize, halfWidth)) return 0;
+    const double r = radius / voxelSize;
+    if (r > 1e12) return kMax;
+    const NodeCounts band = shellNodes(center / voxelSize, r, halfWidth);
+    // Each thread fills a tree of its own over chunks of 65 to 128 voxels in x (the grain of
+    // OpenVDB's parallel_for), which the merge then steals from: a leaf lies in one chunk or
+    // straddles two (at most one leaf layer in eight holds a chunk's edge, and a shell has about
+    // as many leaves in each layer), a lower node (128 wide) meets at most three chunks, and each
+    // tree may hold every upper node.
+    const U64 chunks = fromDouble((2.0 * (r + halfWidth) + 2.0) / 64.0);
+    const U64 trees = std::max<U64>(1, std::min(workerThreads(), chunks));
+    NodeCounts peak;
+    peak.leaves = satAdd(band.leaves, band.leaves / 4);
+    peak.lowers = std::min(satMul(band.lowers, 3), satMul(band.lowers, trees));
+    peak.uppers = satMul(band.uppers, trees);
+    return satAdd(treeBytes<openvdb::FloatTree>(peak), satMul(band.leaves, sizeof(void*)));
+}
+
+std::uint64_t estimateBccLevelSetSphereBytes(double radius, const openvdb::Vec3d& center,
+    double spacing, double halfWidth, const openvdb::Vec3d& origin)
+{
+    if (!sphereArgumentsValid(radius, spacing, halfWidth)) return 0;
+    const double r = radius / spacing;
+    if (r > 1e12) return kMax;
+    U64 bytes = 0;
+    for (double offset : {0.0, 0.5}) {
+        // The sphere's centre in each lattice's index space, as Synthetic.cc places it.
+        const NodeCounts band =
+            shellNodes((center - origin) / spacing - Vec3d(offset), r, halfWidth);
+        bytes = satAdd(bytes, treeBytes<openvdb::FloatTree>(band));
+        // Leaf lists: a vector per 8×8 column of leaves over the sphere's box, and a pointer
+        // per leaf in it and in the flood fill's leaf list.
+        const U64 columns = fromDouble(std::pow(2.0 * (r + halfWidth) / 8.0 + 2.0, 2.0));
+        bytes = satAdd(bytes,
+            satAdd(satMul(columns, 3 * sizeof(void*)), satMul(band.leaves, 2 * sizeof(void*))));
+    }
+    return bytes;
+}
+
+
+namespace {
 
 openvdb::math::Transform::Ptr makeTransform(double voxelSize, const openvdb::Vec3d& origin)
 {

@@ -3,9 +3,11 @@
 // results' own memUsage, and the peak resident size where /proc lets us reset it) without being
 // loose, and a step over the bound is refused, by the library and by vdb_bcc, with both numbers
 // in a one-line message.
-#include <bccvdb/ResourceLimits.h>
+#include <bccvdb/MemoryBudget.h>
 
 #include <bccvdb/Extract.h>
+#include <bccvdb/RawIO.h>
+#include <bccvdb/TreeMemory.h>
 #include <bccvdb/InterleavedLayout.h>
 #include <bccvdb/Resample.h>
 #include <bccvdb/Sweep.h>
@@ -125,11 +127,6 @@ void expectBounds(std::uint64_t estimate, std::uint64_t real, double factor, std
     EXPECT_GE(estimate, real) << what;
     EXPECT_LE(double(estimate), factor * double(real) + double(constant))
         << what << ": estimate " << formatBytes(estimate) << ", real " << formatBytes(real);
-}
-
-std::uint64_t leavesOf(const BccFloatGrid& g)
-{
-    return g.primary().tree().leafCount() + g.secondary().tree().leafCount();
 }
 
 /// A file of @a bytes that takes no disk space (a hole).
@@ -367,69 +364,103 @@ TEST(ResourceLimits, ResampleEstimatesBoundTheRealOutputs)
     EXPECT_EQ(estimateResampleToBccBytes(*openvdb::FloatGrid::create()), 0u);
 }
 
-TEST(ResourceLimits, ExtractionEstimateFromTheCountingPassBoundsTheRealPeak)
+/// Bytes of a mesh's points and triangles, as the extractor allocates them.
+std::uint64_t meshBytes(const PolygonMesh& m)
 {
-    const BccFloatGrid g = createBccLevelSetSphere<openvdb::FloatTree>(40.0, Vec3d(0.0), 1.0, 3.0);
-    for (Method m : {Method::MT, Method::MMO, Method::MMH}) {
-        const SweepCounts c = sweepIsovalues(g, m, {0.0});
-        const PolygonMesh mesh = extractIsosurface(g, 0.0, m);
-        ASSERT_EQ(c.triangles[0], mesh.triangles.size());
-        EXPECT_GT(c.blocks, 0u);
-        EXPECT_LE(c.blocksVisited, c.blocks);
-        const std::uint64_t meshBytes = 12 * (mesh.triangles.size() + mesh.points.size());
-        // The mesh, with a point per triangle, and the extractor's tables on top.
-        expectBounds(estimateExtractionBytes(extractionSizeOf(c, leavesOf(g))), meshBytes, 2.0,
-            4 * kMiB, methodName(m));
-        // The value-blind bound is an upper bound.
-        EXPECT_GE(maxExtractionTriangles(g, m), mesh.triangles.size());
-    }
-    const auto cart = createCartesianLevelSetSphere(40.0f, openvdb::Vec3f(0.0f), 1.0f, 3.0f);
-    const SweepCounts c = sweepIsovaluesCartesian(*cart, {0.0});
-    const PolygonMesh mc = marchingCubes(*cart, 0.0);
-    EXPECT_GE(maxMarchingCubesTriangles(*cart), mc.triangles.size());
-    expectBounds(estimateExtractionBytes(extractionSizeOf(c, cart->tree().leafCount())),
-        12 * (mc.triangles.size() + mc.points.size()), 2.0, 4 * kMiB, "mc");
-    // The peak of a mesh of 60 MiB.
-    const BccFloatGrid big =
-        createBccLevelSetSphere<openvdb::FloatTree>(150.0, Vec3d(0.0), 1.0, 3.0);
-    const std::uint64_t est = estimateExtractionBytes(
-        extractionSizeOf(sweepIsovalues(big, Method::MT, {0.0}), leavesOf(big)));
+    return m.triangles.size() * sizeof(openvdb::Vec3I) + m.points.size() * sizeof(openvdb::Vec3s);
+}
+
+TEST(ResourceLimits, AnExtractionThatFitsPassesUnderABoundJustAboveItsPeak)
+{
+    if (kUnderAddressSanitizer) GTEST_SKIP() << "bounds relative to resident size (see kUnderAddressSanitizer)";
+    // The peak of a mesh of 60 MiB, measured, then met again under a bound just above it: the
+    // extractor checks what it allocates, not a value-blind bound.
+    const BccFloatGrid big = createBccLevelSetSphere<openvdb::FloatTree>(150.0, Vec3d(0.0), 1.0, 3.0);
     PolygonMesh mesh;
     const auto peak = peakGrowth([&] { mesh = extractIsosurface(big, 0.0, Method::MT); });
-    expectCoversPeak(est, peak, "mt of sphere 150");
-    EXPECT_LE(est, 2 * 12 * (mesh.triangles.size() + mesh.points.size()));
+    ASSERT_GT(mesh.triangles.size(), 1000000u);
+    const std::uint64_t need = peak ? *peak : 2 * meshBytes(mesh);
+    mesh = PolygonMesh();
+    ScopedMaxMemory bound(roomFor(need + need / 4 + 16 * kMiB));
+    ExtractionStats st;
+    EXPECT_NO_THROW(mesh = extractIsosurface(big, 0.0, Method::MT, &st));
+    EXPECT_EQ(st.cellPasses, 2u);
 }
 
 TEST(ResourceLimits, AnExtractionTooLargeIsRefusedBeforeMeshing)
 {
     if (kUnderAddressSanitizer) GTEST_SKIP() << "bounds relative to resident size (see kUnderAddressSanitizer)";
     const BccFloatGrid g = createBccLevelSetSphere<openvdb::FloatTree>(80.0, Vec3d(0.0), 1.0, 3.0);
-    // Without a bound (a machine with some memory) the check passes at once.
-    EXPECT_GT(checkExtractionMemory(g, 0.0, Method::MMH), 0u);
+    const PolygonMesh full = extractIsosurface(g, 0.0, Method::MMH);
+    // The counts come from an independent sweep, not from the extractor under test.
     const SweepCounts counts = sweepIsovalues(g, Method::MMH, {0.0});
+    ASSERT_EQ(counts.triangles[0], full.triangles.size());
     ASSERT_GT(counts.triangles[0], 10000u);
-    const std::uint64_t est = estimateExtractionBytes(extractionSizeOf(counts, leavesOf(g)));
     {
-        // Room for half of it: the counting pass runs and its count is in the message.
-        ScopedMaxMemory bound(roomFor(est / 2));
+        // Room for half the mesh: refused after the count, before the mesh is allocated,
+        // with the exact counts in the message.
+        ScopedMaxMemory bound(roomFor(meshBytes(full) / 2));
         const std::string m = valueErrorOf([&] { extractIsosurface(g, 0.0, Method::MMH); });
-        EXPECT_CONTAINS(m, "meshing with mmh at isovalue 0 (" +
-                               std::to_string(counts.triangles[0]) + " triangles)");
+        EXPECT_CONTAINS(m, "meshing with mmh at isovalue 0 (" + std::to_string(counts.triangles[0]) +
+                               " triangles, " + std::to_string(full.points.size()) + " points)");
         EXPECT_CONTAINS(m, "max_memory=");
+        EXPECT_CONTAINS(m, formatBytes(meshBytes(full)));
         // An isovalue outside the data makes no triangles and passes under the same bound.
         EXPECT_NO_THROW(extractIsosurface(g, 1e6, Method::MMH));
     }
     const auto cart = createCartesianLevelSetSphere(40.0f, openvdb::Vec3f(0.0f), 1.0f, 3.0f);
-    EXPECT_GT(checkMarchingCubesMemory(*cart, 0.0), 0u);
     {
         ScopedMaxMemory bound(roomFor(64 * kKiB));
         EXPECT_CONTAINS(valueErrorOf([&] { marchingCubes(*cart, 0.0); }), "meshing with mc");
     }
-    // Non-finite samples are the counting pass's refusal, as extraction's.
+    // Under a bound too small for anything, the first table is refused, naming the operation.
+    {
+        ScopedMaxMemory bound(1);
+        EXPECT_CONTAINS(valueErrorOf([&] { extractIsosurface(g, 0.0, Method::MT); }),
+            "meshing with mt at isovalue 0 (the block scan of");
+    }
+    // Non-finite samples are refused in the extractor's own words before the mesh is checked.
     BccFloatGrid bad = g.deepCopy();
     bad.setValue(Lattice::Primary, Coord(0, 0, 80), std::numeric_limits<float>::quiet_NaN());
-    ScopedMaxMemory bound(1);
-    EXPECT_CONTAINS(valueErrorOf([&] { checkExtractionMemory(bad, 0.0, Method::MT); }), "NaN");
+    ScopedMaxMemory bound(roomFor(meshBytes(full) / 2));
+    EXPECT_CONTAINS(valueErrorOf([&] { extractIsosurface(bad, 0.0, Method::MT); }), "NaN");
+}
+
+TEST(ResourceLimits, EveryExtractionMakesExactlyTheCountAndTheGeneratePass)
+{
+    // However tight the bound (as long as the mesh fits), an extraction walks its cells twice:
+    // the count pass and the generate pass. A memory pre-check that ran a counting sweep of its
+    // own (as one once did, doubling the time of large extractions) would show up here.
+    const BccFloatGrid g = createBccLevelSetSphere<openvdb::FloatTree>(30.0, Vec3d(0.0), 1.0, 3.0);
+    const auto cart = createCartesianLevelSetSphere(30.0f, openvdb::Vec3f(0.0f), 1.0f, 3.0f);
+    for (bool tight : {false, true}) {
+        std::uint64_t most = 0;
+        for (Method m : allMethods()) {
+            most = std::max<std::uint64_t>(most, m == Method::MC ? meshBytes(marchingCubes(*cart, 0.0))
+                                                                : meshBytes(extractIsosurface(g, 0.0, m)));
+        }
+        std::optional<ScopedMaxMemory> bound;
+        if (tight && !kUnderAddressSanitizer) bound.emplace(roomFor(2 * most + 32 * kMiB));
+        for (Method m : allMethods()) {
+            ExtractionStats st;
+            ExtractionOptions opt;
+            for (int threads : {1, 2}) {
+                opt.threads = threads;
+                if (m == Method::MC) {
+                    marchingCubes(*cart, 0.0, &st, opt);
+                } else {
+                    extractIsosurface(g, 0.0, m, &st, opt);
+                }
+                EXPECT_GT(st.triangles, 0u) << methodName(m);
+                EXPECT_EQ(st.cellPasses, 2u) << methodName(m) << (tight ? " under a tight bound" : "")
+                                             << ", " << threads << " thread(s)";
+            }
+        }
+    }
+    // An isovalue without a surface visits no block, and still makes no pass of its own.
+    ExtractionStats st;
+    extractIsosurface(g, 1e6, Method::MMH, &st);
+    EXPECT_EQ(st.cellPasses, 2u);
 }
 
 TEST(ResourceLimits, ReadersGeneratorsAndResamplersRefuseBeforeAllocating)
@@ -512,13 +543,23 @@ TEST(ResourceLimits, TheToolRefusesInOneLineWithEstimateAndBound)
                "needs about " +
                    formatBytes(estimateCartesianLevelSetSphereBytes(2000.0, Vec3d(0.0), 1.0, 3.0)));
 
-    // The mesh of a volume that fits, under a bound it does not: the counting pass's triangles.
+    // The mesh of a volume that fits, under a bound that holds the extractor's tables but not
+    // the mesh: the counting pass's exact triangles. The bound is 2 MiB above what the tool
+    // holds before -mesh (its own report); the tables take about 1 MiB, the mesh over 4 MiB.
     const BccFloatGrid s = createBccLevelSetSphereWorldBand(60.0, Vec3d(0.0), std::sqrt(2.0), 3.0);
-    const std::uint64_t triangles = sweepIsovalues(s, Method::MMH, {0.0}).triangles[0];
+    const std::uint64_t triangles = sweepIsovalues(s, Method::MT, {0.0}).triangles[0];
+    r = runToolWords(dir, "-sphere radius=60 lattice=bcc -limit max_memory=100G");
+    const size_t uses = r.out.find("this process uses ");
+    ASSERT_NE(uses, std::string::npos) << r.out;
+    const std::string used = r.out.substr(uses + 18, r.out.find(" now", uses) - uses - 18);
+    const std::uint64_t bound = parseMemorySize(used) + 2 * kMiB;
+    r = runToolWords(dir, "-sphere radius=60 lattice=bcc -limit max_memory=" + std::to_string(bound) +
+                              " -mesh method=mt iso=0");
+    expectOneLineRefusal(r, "mesh");
+    EXPECT_CONTAINS(r.err, "meshing with mt at isovalue 0 (" + std::to_string(triangles) + " triangles, ");
     r = runToolWords(dir, "-sphere radius=60 lattice=bcc -limit max_memory=1M -mesh iso=0");
     expectOneLineRefusal(r, "mesh");
-    EXPECT_CONTAINS(
-        r.err, "meshing with mmh at isovalue 0 (" + std::to_string(triangles) + " triangles)");
+    EXPECT_CONTAINS(r.err, "meshing with mmh at isovalue 0 (the block scan of ");
 
     // Normal runs are unaffected, with the default bound, a generous one, or auto.
     for (const char* args :

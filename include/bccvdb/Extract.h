@@ -18,6 +18,10 @@ struct ExtractionStats {
     std::uint64_t points = 0;
     std::uint64_t blocksVisited = 0;    ///< 8³ blocks of anchors whose value range straddled
     std::uint64_t blocksSkipped = 0;    ///< candidate blocks skipped by their value range
+    /// Passes over the visited blocks that classify cells, made by this call: the count pass and
+    /// the generate pass (2), plus one recount where an active tile makes a block own points of
+    /// its neighbours. Nothing else in an extraction walks the cells (tests hold it to this).
+    std::uint64_t cellPasses = 0;
     double trianglesPerCell() const
     {
         return cellsIntersected ? double(triangles) / double(cellsIntersected) : 0.0;
@@ -52,15 +56,16 @@ struct ExtractionOptions {
 /// @param stats     optional: filled with what the extraction did
 /// @return the welded mesh in world space: one point per intersected lattice edge used by a
 ///         face (plus MMH's case-13 spine points), triangles only.
-/// @throw openvdb::ValueError for Method::MC, if an active sample is NaN or infinite, or if the
-///        mesh would not fit in memory (checkExtractionMemory in ResourceLimits.h: cheap while
-///        a value-blind bound fits, else the counting pass's triangles; before meshing).
+/// @throw openvdb::ValueError for Method::MC, if an active sample is NaN or infinite, or if a
+///        table or the mesh would not fit in memory: the counting pass gives the exact triangle
+///        and point counts, and the mesh is checked against the bound (checkAllocation in
+///        MemoryBudget.h) before it is allocated, with those counts in the message.
 template<typename TreeT>
 PolygonMesh extractIsosurface(const BccGrid<TreeT>& grid, double isovalue, Method method,
     ExtractionStats* stats = nullptr, const ExtractionOptions& options = {});
 
-/// @brief Marching Cubes on a Cartesian scalar grid, with the same conventions (and refusals,
-/// checkMarchingCubesMemory) as above.
+/// @brief Marching Cubes on a Cartesian scalar grid, with the same conventions and refusals as
+/// above.
 template<typename GridT>
 PolygonMesh marchingCubes(const GridT& grid, double isovalue, ExtractionStats* stats = nullptr,
     const ExtractionOptions& options = {});

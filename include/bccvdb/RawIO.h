@@ -44,11 +44,24 @@ struct RawFormat {
 /// @return nothing unless the name gives both dimensions and type
 std::optional<RawFormat> rawFormatFromFileName(const std::string& path);
 
+/// What a raw import makes of the file's samples.
+enum class RawImport : std::uint8_t {
+    Array,     ///< readRawArray: the floats only
+    Cartesian, ///< readRawCartesian: one grid
+    Bcc,       ///< readRawBcc: the Eq. 7 layout's two lattices, (nz+1)/2 and nz/2 planes
+};
+
+/// @brief Peak heap of a raw import of @a dims samples of @a type: the file's bytes and the
+/// floats while reading, then the floats and the grid(s) they become (TreeMemory.h); what the
+/// readers below check against the memory bound (MemoryBudget.h) before they allocate.
+/// @return bytes, saturating at UINT64_MAX; 0 for non-positive dimensions
+std::uint64_t estimateRawImportBytes(const openvdb::Coord& dims, RawType type, RawImport into);
+
 /// @brief Read a raw file's samples as floats (integers converted exactly).
 /// @return dims.x·dims.y·dims.z values, x fastest
 /// @throw openvdb::ValueError for non-positive dimensions, float32 samples that are NaN or
 ///        infinite (the message gives their count and the first one's index), or a step that
-///        would not fit in memory (checkAllocation in ResourceLimits.h: the file's bytes and the
+///        would not fit in memory (estimateRawImportBytes and checkAllocation in MemoryBudget.h: the file's bytes and the
 ///        floats, and for the readers below the grids; checked once the file's size is right,
 ///        before anything is allocated)
 /// @throw openvdb::IoError if the file is missing or unreadable, or if its size is not the

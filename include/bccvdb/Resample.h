@@ -133,8 +133,8 @@ openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box);
 /// voxel, and (with clipToBox) that lie in bccBoxForCartesianBox(input's active voxel box).
 /// A dense X×Y×Z input therefore gives exactly the bccDimensions box. Input voxels that are
 /// not active read as the tree stores them (inactive value, tile value or background).
-/// Inactive output samples inside the output's leaves hold the value of the nearest input
-/// voxel; everything else reads the input's background. Level-set input (GRID_LEVEL_SET)
+/// Every inactive output sample, inside the output's leaves or not, reads the input's
+/// background, so that a surface meeting the box closes against it as in the input. Level-set input (GRID_LEVEL_SET)
 /// gives a level-set output, signed-flood-filled so that the inside reads negative.
 ///
 /// Cost: separable per lattice (x, y, then z passes over leaf-sized blocks of 8³ output
@@ -143,7 +143,8 @@ openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box);
 /// @param input  a grid with a uniform, axis-aligned linear transform (voxel size h)
 /// @throw openvdb::ValueError for other transforms or invalid options (kaiserRadius outside
 ///        [1, 8], non-positive α), or an output that would not fit in memory
-///        (estimateResampleToBccBytes and checkAllocation in ResourceLimits.h, before resampling)
+///        (the plan's estimate, estimateResampleToBccBytes, checked by checkAllocation in
+///        MemoryBudget.h before any output leaf is allocated)
 template <typename TreeT>
 BccGrid<TreeT> resampleToBcc(
     const openvdb::Grid<TreeT>& input, const ResampleOptions& options = {});
@@ -161,6 +162,23 @@ template <typename TreeT>
 typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
     const BccGrid<TreeT>& input, const ResampleOptions& options = {});
 
+/// @brief Peak heap of resampleToBcc(@a input, @a options), from the plan it executes: the
+/// candidate output leaves of each lattice (those whose kernel support meets an active input
+/// region, clipped as the output is), each counted as a leaf under the internal nodes they
+/// need (TreeMemory.h), their pointers and weight tables, and each worker thread's scratch.
+/// resampleToBcc computes the same plan once and checks this figure before it allocates.
+/// @return bytes; 0 for an input without active voxels
+/// @throw openvdb::ValueError for invalid options, as resampleToBcc
+template <typename TreeT>
+std::uint64_t estimateResampleToBccBytes(
+    const openvdb::Grid<TreeT>& input, const ResampleOptions& options = {});
+
+/// @brief Peak heap of resampleToCartesian(@a input, @a options), as estimateResampleToBccBytes
+/// (one output tree fed by both lattices).
+template <typename TreeT>
+std::uint64_t estimateResampleToCartesianBytes(
+    const BccGrid<TreeT>& input, const ResampleOptions& options = {});
+
 /// @brief The 1D Kaiser-windowed sinc k(d) of ResampleFilter::Kaiser, before normalisation.
 /// @param d       offset in sample spacings
 /// @param radius  window radius τ (k = 0 for |d| ≥ τ)
@@ -174,6 +192,14 @@ extern template BccGrid<openvdb::DoubleTree> resampleToBcc<openvdb::DoubleTree>(
 extern template openvdb::FloatGrid::Ptr resampleToCartesian<openvdb::FloatTree>(
     const BccGrid<openvdb::FloatTree>&, const ResampleOptions&);
 extern template openvdb::DoubleGrid::Ptr resampleToCartesian<openvdb::DoubleTree>(
+    const BccGrid<openvdb::DoubleTree>&, const ResampleOptions&);
+extern template std::uint64_t estimateResampleToBccBytes<openvdb::FloatTree>(
+    const openvdb::FloatGrid&, const ResampleOptions&);
+extern template std::uint64_t estimateResampleToBccBytes<openvdb::DoubleTree>(
+    const openvdb::DoubleGrid&, const ResampleOptions&);
+extern template std::uint64_t estimateResampleToCartesianBytes<openvdb::FloatTree>(
+    const BccGrid<openvdb::FloatTree>&, const ResampleOptions&);
+extern template std::uint64_t estimateResampleToCartesianBytes<openvdb::DoubleTree>(
     const BccGrid<openvdb::DoubleTree>&, const ResampleOptions&);
 
 } // namespace bccvdb

@@ -1,7 +1,7 @@
 // Synthetic.h: analytic test volumes sampled on both lattices: the Marschner–Lobb function (the
 // paper's synthetic data set, Section 9) and narrow-band level sets of a sphere, plus the helpers
 // that sample any function on a Cartesian or a BCC lattice. Every generator refuses a volume that
-// would not fit in memory before allocating it (checkAllocation in ResourceLimits.h: an
+// would not fit in memory before allocating it (checkAllocation in MemoryBudget.h: an
 // openvdb::ValueError with the estimate and the bound).
 #pragma once
 
@@ -80,6 +80,25 @@ BccFloatGrid createBccMarschnerLobb(int m, bool eightBit = false);
 
 // ---------------------------------------------------------------------------------------------
 // Level-set spheres
+
+/// @brief Peak of createCartesianLevelSetSphere (openvdb::tools::createLevelSetSphere), for the
+/// same arguments: the leaves that the band crosses (counted per column of leaves, exactly up
+/// to a radius of about 8000 voxels), and the partial trees that OpenVDB fills on each worker
+/// thread and then merges.
+/// @param radius, center  world units
+/// @param voxelSize       world units (> 0)
+/// @param halfWidth       band half-width in voxels
+std::uint64_t estimateCartesianLevelSetSphereBytes(
+    double radius, const openvdb::Vec3d& center, double voxelSize, double halfWidth);
+
+/// @brief Peak of createBccLevelSetSphere, for the same arguments: the band's leaves on both
+/// lattices (counted as for the Cartesian sphere) and the column lists they are built in.
+/// @param radius, center  world units
+/// @param spacing         lattice spacing T in world units (> 0)
+/// @param halfWidth       band half-width in units of T
+/// @param origin          world position of primary sample (0,0,0)
+std::uint64_t estimateBccLevelSetSphereBytes(double radius, const openvdb::Vec3d& center,
+    double spacing, double halfWidth, const openvdb::Vec3d& origin = openvdb::Vec3d(0.0));
 
 /// @brief Narrow-band level set of a sphere on a Cartesian lattice: openvdb::tools::
 /// createLevelSetSphere, here so that callers need not include OpenVDB's tools headers.
