@@ -47,24 +47,15 @@ double peakRssMiB()
 
 bccvdb::ResampleFilter parseFilter(const char* s)
 {
-    if (!std::strcmp(s, "kaiser")) return bccvdb::ResampleFilter::Kaiser;
-    if (!std::strcmp(s, "linear")) return bccvdb::ResampleFilter::Linear;
-    if (!std::strcmp(s, "nearest")) return bccvdb::ResampleFilter::Nearest;
-    std::fprintf(stderr, "unknown filter '%s' (kaiser, linear, nearest)\n", s);
+    bccvdb::ResampleFilter f;
+    if (bccvdb::parseResampleFilter(s, f)) return f;
+    std::fprintf(stderr, "unknown filter '%s' (%s)\n", s, bccvdb::resampleFilterNames().c_str());
     std::exit(2);
 }
 
 const char* filterName(bccvdb::ResampleFilter f)
 {
-    switch (f) {
-    case bccvdb::ResampleFilter::Kaiser:
-        return "kaiser";
-    case bccvdb::ResampleFilter::Linear:
-        return "linear";
-    case bccvdb::ResampleFilter::Nearest:
-        return "nearest";
-    }
-    return "?";
+    return bccvdb::resampleFilterName(f);
 }
 
 } // namespace

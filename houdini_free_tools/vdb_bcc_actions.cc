@@ -108,14 +108,21 @@ Method methodOption(const Action& a, Method fallback)
     return m;
 }
 
+} // namespace
+
 ResampleFilter filterOption(const Action& a)
 {
     const std::string f = a.get("filter", "kaiser");
-    if (f == "kaiser") return ResampleFilter::Kaiser;
-    if (f == "linear") return ResampleFilter::Linear;
-    if (f == "nearest") return ResampleFilter::Nearest;
-    throw UsageError("-" + a.name + ": filter=" + f + " is not one of kaiser, linear, nearest");
+    ResampleFilter out;
+    if (parseResampleFilter(f, out)) return out;
+    std::vector<std::string> names;
+    for (ResampleFilter x : allResampleFilters()) names.push_back(resampleFilterName(x));
+    const std::string guess = closestMatch(f, names);
+    throw UsageError("-" + a.name + ": filter=" + f + " is unknown" +
+                     (guess.empty() ? "" : "; did you mean '" + guess + "'?") + " (" + resampleFilterNames() + ")");
 }
+
+namespace {
 
 /// @brief The folders the default job reads real volumes from, in order: data=DIR alone when it
 /// is given (and must exist); otherwise $BCCVDB_DATA, the project's own data/ (what
@@ -170,6 +177,9 @@ void actionRead(const Action& a, ToolState& state)
     if (ext == ".vdb") {
         const VdbContents contents = readVdb(path);
         const std::string want = a.get("grid");
+        // A BCC volume and a Cartesian grid of the same name are one volume with both lattices,
+        // as -tobcc or -tocart made it before -write: BCC methods take the one, mc the other.
+        std::vector<bool> joined(contents.cartesian.size(), false);
         size_t added = 0;
         for (const BccFloatGrid& g : contents.bcc) {
             if (!want.empty() && g.name() != want) continue;
@@ -177,11 +187,21 @@ void actionRead(const Action& a, ToolState& state)
             v.name = g.name();
             v.bcc = g;
             v.bccSource = "read from " + path;
+            for (size_t i = 0; i < contents.cartesian.size(); ++i) {
+                if (!joined[i] && contents.cartesian[i]->getName() == g.name()) {
+                    v.cartesian = toFloatGrid(contents.cartesian[i]);
+                    joined[i] = true;
+                    break;
+                }
+            }
+            v.integerValued = (!v.cartesian || allIntegers(*v.cartesian)) && allIntegers(v.bcc->primary()) &&
+                              allIntegers(v.bcc->secondary());
             state.volumes.push_back(std::move(v));
             ++added;
         }
-        for (const auto& base : contents.cartesian) {
-            if (!want.empty() && base->getName() != want) continue;
+        for (size_t i = 0; i < contents.cartesian.size(); ++i) {
+            const auto& base = contents.cartesian[i];
+            if (joined[i] || (!want.empty() && base->getName() != want)) continue;
             ToolVolume v;
             v.name = base->getName().empty() ? stem : base->getName();
             v.cartesian = toFloatGrid(base);
@@ -239,11 +259,18 @@ void actionWrite(const Action& a, ToolState& state)
     }
     if (state.volumes.empty()) throw UsageError("-write " + path + ": there is no volume yet");
     if (ext == ".vdb") {
+        const std::string lattice = a.get("lattice", "both");
+        if (lattice != "both" && lattice != "bcc" && lattice != "cartesian") {
+            throw UsageError("-write: lattice=" + lattice + " is not " + kLatticeHelp);
+        }
         std::vector<BccFloatGrid> bcc;
         openvdb::GridCPtrVec cart;
         for (const ToolVolume& v : state.volumes) {
-            if (v.bcc) bcc.push_back(*v.bcc);
-            if (v.cartesian) cart.push_back(v.cartesian);
+            if (v.bcc && lattice != "cartesian") bcc.push_back(*v.bcc);
+            if (v.cartesian && lattice != "bcc") cart.push_back(v.cartesian);
+        }
+        if (bcc.empty() && cart.empty()) {
+            throw UsageError("-write " + path + ": no volume has a " + lattice + " lattice to write");
         }
         writeVdb(path, bcc, cart, openvdb::MetaMap(), state.inputs);
         std::cout << "wrote " << path << ": " << bcc.size() << " BCC volume(s), " << cart.size()
@@ -399,8 +426,16 @@ void actionMesh(const Action& a, ToolState& state)
 {
     ToolVolume& v = state.current("mesh");
     const Method m = methodOption(a, v.bcc ? Method::MMH : Method::MC);
-    if (!a.has("iso")) throw UsageError("-mesh: give the isovalue, iso=VALUE");
-    const double iso = a.getDouble("iso", 0.0);
+    // Like vdb_tool's -ls2mesh and -fog2mesh: a level set's surface is at 0, a fog volume's at
+    // 0.5; any other grid needs the isovalue said.
+    const bool meshesCartesian = m == Method::MC ? v.cartesian != nullptr : !v.bcc;
+    const openvdb::GridClass cls =
+        meshesCartesian ? v.cartesian->getGridClass() : v.bcc->primary().getGridClass();
+    if (!a.has("iso") && cls != openvdb::GRID_LEVEL_SET && cls != openvdb::GRID_FOG_VOLUME) {
+        throw UsageError("-mesh: give the isovalue, iso=VALUE ('" + v.name +
+                         "' is neither a level set, meshed at 0 by default, nor a fog volume, at 0.5)");
+    }
+    const double iso = a.getDouble("iso", cls == openvdb::GRID_LEVEL_SET ? 0.0 : 0.5);
     ExtractionOptions opt;
     opt.boundary = boundaryOption(a);
     opt.threads = a.getInt("threads", 0);
@@ -424,7 +459,9 @@ void actionMesh(const Action& a, ToolState& state)
         std::tie(lo, hi) = v.bcc->valueRange();
         state.mesh = extractIsosurface(*v.bcc, iso, m, &st, opt);
     }
-    state.meshName = v.name + " " + methodName(m) + " iso=" + a.get("iso");
+    std::ostringstream isoText;
+    isoText << iso;
+    state.meshName = v.name + " " + methodName(m) + " iso=" + isoText.str();
     if ((iso <= lo || iso > hi) && state.mesh->empty()) {
         // Almost always a mistyped isovalue or the wrong volume: say so rather than hand on an
         // empty mesh. (Beyond the active values a surface can still exist, against the
@@ -477,7 +514,7 @@ void plot(const std::string& folder, const std::string& name)
     if (pclose(p) != 0) std::cerr << "vdb_bcc: note: plotting " << name << " failed: " << out;
 }
 
-ExperimentVolume toExperiment(ToolVolume& v, const std::string& filter)
+ExperimentVolume toExperiment(ToolVolume& v, ResampleFilter filter)
 {
     ExperimentVolume e;
     e.name = v.name;
@@ -486,12 +523,11 @@ ExperimentVolume toExperiment(ToolVolume& v, const std::string& filter)
     }
     if (!v.bcc) {
         ResampleOptions opt;
-        opt.filter = filter == "linear" ? ResampleFilter::Linear
-                                        : (filter == "nearest" ? ResampleFilter::Nearest : ResampleFilter::Kaiser);
+        opt.filter = filter;
         opt.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
         v.bcc = resampleToBcc(*v.cartesian, opt);
         v.bcc->setName(v.name);
-        v.bccSource = filter + " resampling";
+        v.bccSource = std::string(resampleFilterName(filter)) + " resampling";
     }
     e.cartesian = v.cartesian;
     e.bcc = *v.bcc;
@@ -533,7 +569,7 @@ void actionSweep(const Action& a, ToolState& state)
     ToolVolume& v = state.current("sweep");
     const std::string out = a.get("out", "results");
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<ExperimentVolume> vols = {toExperiment(v, a.get("filter", "kaiser"))};
+    std::vector<ExperimentVolume> vols = {toExperiment(v, filterOption(a))};
     std::vector<VolumeSweep> all;
     const auto convs = conventionsOption(a);
     runSweeps(vols, convs, out, all);
@@ -618,7 +654,7 @@ void actionPaper(const Action& a, ToolState& state)
     std::vector<ExperimentVolume> vols;
     for (ToolVolume& v : local.volumes) {
         progress.show("resampling " + v.name + " to BCC ...");
-        vols.push_back(toExperiment(v, "kaiser"));
+        vols.push_back(toExperiment(v, ResampleFilter::Kaiser));
     }
     progress.done();
     std::vector<VolumeSweep> all;
@@ -690,7 +726,8 @@ const std::vector<ActionSpec>& actionSpecs()
             true},
         {"write", "write volumes (.vdb, .raw) or the last mesh (.ply, .obj, .stl)",
             {{"type", "raw sample type uint8 | uint16 | float32"},
-                {"lattice", "raw: cartesian | bcc"}, {"format", "ply: binary | ascii (binary)"}},
+                {"lattice", ".vdb: both | bcc | cartesian (both); .raw: bcc | cartesian"},
+                {"format", "ply: binary | ascii (binary)"}},
             true},
         {"ml", "Marschner–Lobb on [-1,1]^3 (paper Section 9)",
             {{"dim", "samples per axis: Cartesian n, or BCC m primary and m secondary (40 / 28)"},
@@ -708,7 +745,8 @@ const std::vector<ActionSpec>& actionSpecs()
         {"info", "print dimensions, lattice, spacing, value range, active counts, memory", {}, false},
         {"mesh", "extract an isosurface of the current volume",
             {{"method", "mt | mo | mo3b | moavg | mmo | mmh | mc (mmh for BCC, mc for Cartesian)"},
-                {"iso", "isovalue"}, {"boundary", "active | allactive | primary (active)"},
+                {"iso", "isovalue (default: 0 for a level set, 0.5 for a fog volume; others need it)"},
+                {"boundary", "active | allactive | primary (active)"},
                 {"threads", "worker threads, 0 = all (0)"}},
             false},
         {"theory", "Section 8's triangles-per-cell model from our case tables, beside the paper's", {}, false},

@@ -5,6 +5,7 @@
 
 #include <bccvdb/BccGrid.h>
 #include <bccvdb/PolygonMesh.h>
+#include <bccvdb/Resample.h>
 
 #include <optional>
 #include <string>
@@ -35,6 +36,9 @@ const std::vector<ActionSpec>& actionSpecs();
 /// The built-in default job (no arguments): the paper's experiment on every shipped volume.
 std::vector<std::string> defaultArguments();
 void runAction(const Action& action, ToolState& state);
+
+/// The filter= option of @a action (kaiser by default), or a UsageError with "did you mean".
+ResampleFilter filterOption(const Action& action);
 
 /// -compare: volumeToMesh against the BCC methods on the current volume (vdb_bcc_compare.cc).
 void actionCompare(const Action& action, ToolState& state);

@@ -254,10 +254,8 @@ void actionCompare(const Action& a, ToolState& state)
 
     // Both lattices: resample the missing one.
     ResampleOptions ropt;
-    const std::string filter = a.get("filter", "kaiser");
-    if (filter == "linear") ropt.filter = ResampleFilter::Linear;
-    else if (filter == "nearest") ropt.filter = ResampleFilter::Nearest;
-    else if (filter != "kaiser") throw UsageError("-compare: filter=" + filter + " is not kaiser, linear or nearest");
+    ropt.filter = filterOption(a);
+    const std::string filter = resampleFilterName(ropt.filter);
     ropt.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
     if (!v.bcc) {
         const auto t0 = Clock::now();

@@ -1000,7 +1000,11 @@ PolygonMesh marchingCubes(const GridT& grid, double isovalue, ExtractionStats* s
 
 template PolygonMesh extractIsosurface(const BccGrid<openvdb::FloatTree>&, double, Method,
     ExtractionStats*, const ExtractionOptions&);
+template PolygonMesh extractIsosurface(const BccGrid<openvdb::DoubleTree>&, double, Method,
+    ExtractionStats*, const ExtractionOptions&);
 template PolygonMesh marchingCubes(const openvdb::FloatGrid&, double, ExtractionStats*,
+    const ExtractionOptions&);
+template PolygonMesh marchingCubes(const openvdb::DoubleGrid&, double, ExtractionStats*,
     const ExtractionOptions&);
 
 } // namespace bccvdb

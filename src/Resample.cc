@@ -701,6 +701,41 @@ Rounding roundingFor(const ResampleOptions& options, bool detectedInteger, doubl
 
 } // namespace
 
+const std::vector<ResampleFilter>& allResampleFilters()
+{
+    static const std::vector<ResampleFilter> all = {
+        ResampleFilter::Nearest, ResampleFilter::Linear, ResampleFilter::Kaiser};
+    return all;
+}
+
+const char* resampleFilterName(ResampleFilter f)
+{
+    switch (f) {
+    case ResampleFilter::Nearest: return "nearest";
+    case ResampleFilter::Linear: return "linear";
+    case ResampleFilter::Kaiser: return "kaiser";
+    }
+    return "?";
+}
+
+bool parseResampleFilter(const std::string& name, ResampleFilter& out)
+{
+    for (ResampleFilter f : allResampleFilters()) {
+        if (name == resampleFilterName(f)) {
+            out = f;
+            return true;
+        }
+    }
+    return false;
+}
+
+std::string resampleFilterNames()
+{
+    std::string out;
+    for (ResampleFilter f : allResampleFilters()) out += (out.empty() ? "" : ", ") + std::string(resampleFilterName(f));
+    return out;
+}
+
 double kaiserWindowedSinc(double d, double radius, double alpha)
 {
     const double ad = std::abs(d);

@@ -193,5 +193,9 @@ template SweepCounts sweepIsovalues(const BccGrid<openvdb::FloatTree>&, Method,
     const std::vector<double>&, const ExtractionOptions&);
 template SweepCounts sweepIsovaluesCartesian(const openvdb::FloatGrid&,
     const std::vector<double>&, const ExtractionOptions&);
+template SweepCounts sweepIsovalues(const BccGrid<openvdb::DoubleTree>&, Method,
+    const std::vector<double>&, const ExtractionOptions&);
+template SweepCounts sweepIsovaluesCartesian(const openvdb::DoubleGrid&,
+    const std::vector<double>&, const ExtractionOptions&);
 
 } // namespace bccvdb

@@ -70,9 +70,15 @@ template<typename GridT>
 PolygonMesh marchingCubes(const GridT& grid, double isovalue, ExtractionStats* stats = nullptr,
     const ExtractionOptions& options = {});
 
+// Instantiated for float and double trees (double samples are classified exactly; points are
+// interpolated in double from the samples converted to float).
 extern template PolygonMesh extractIsosurface(const BccGrid<openvdb::FloatTree>&, double, Method,
     ExtractionStats*, const ExtractionOptions&);
+extern template PolygonMesh extractIsosurface(const BccGrid<openvdb::DoubleTree>&, double, Method,
+    ExtractionStats*, const ExtractionOptions&);
 extern template PolygonMesh marchingCubes(const openvdb::FloatGrid&, double, ExtractionStats*,
+    const ExtractionOptions&);
+extern template PolygonMesh marchingCubes(const openvdb::DoubleGrid&, double, ExtractionStats*,
     const ExtractionOptions&);
 
 } // namespace bccvdb

@@ -162,6 +162,16 @@ template <typename TreeT>
 typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
     const BccGrid<TreeT>& input, const ResampleOptions& options = {});
 
+/// Every filter, in the order of the enum.
+const std::vector<ResampleFilter>& allResampleFilters();
+/// Command-line name: "nearest", "linear", "kaiser".
+const char* resampleFilterName(ResampleFilter f);
+/// Parse a command-line name; false for an unknown one (the caller says what it accepts:
+/// resampleFilterNames()).
+bool parseResampleFilter(const std::string& name, ResampleFilter& out);
+/// "nearest, linear, kaiser", for messages and help.
+std::string resampleFilterNames();
+
 /// @brief Peak heap of resampleToBcc(@a input, @a options), from the plan it executes: the
 /// candidate output leaves of each lattice (those whose kernel support meets an active input
 /// region, clipped as the output is), each counted as a leaf under the internal nodes they

@@ -48,5 +48,9 @@ extern template SweepCounts sweepIsovalues(const BccGrid<openvdb::FloatTree>&, M
     const std::vector<double>&, const ExtractionOptions&);
 extern template SweepCounts sweepIsovaluesCartesian(const openvdb::FloatGrid&,
     const std::vector<double>&, const ExtractionOptions&);
+extern template SweepCounts sweepIsovalues(const BccGrid<openvdb::DoubleTree>&, Method,
+    const std::vector<double>&, const ExtractionOptions&);
+extern template SweepCounts sweepIsovaluesCartesian(const openvdb::DoubleGrid&,
+    const std::vector<double>&, const ExtractionOptions&);
 
 } // namespace bccvdb
