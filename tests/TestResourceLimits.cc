@@ -546,17 +546,20 @@ TEST(ResourceLimits, TheToolRefusesInOneLineWithEstimateAndBound)
     // The mesh of a volume that fits, under a bound that holds the extractor's tables but not
     // the mesh: the counting pass's exact triangles. The bound is 2 MiB above what the tool
     // holds before -mesh (its own report); the tables take about 1 MiB, the mesh over 4 MiB.
-    const BccFloatGrid s = createBccLevelSetSphereWorldBand(60.0, Vec3d(0.0), std::sqrt(2.0), 3.0);
-    const std::uint64_t triangles = sweepIsovalues(s, Method::MT, {0.0}).triangles[0];
-    r = runToolWords(dir, "-sphere radius=60 lattice=bcc -limit max_memory=100G");
-    const size_t uses = r.out.find("this process uses ");
-    ASSERT_NE(uses, std::string::npos) << r.out;
-    const std::string used = r.out.substr(uses + 18, r.out.find(" now", uses) - uses - 18);
-    const std::uint64_t bound = parseMemorySize(used) + 2 * kMiB;
-    r = runToolWords(dir, "-sphere radius=60 lattice=bcc -limit max_memory=" + std::to_string(bound) +
-                              " -mesh method=mt iso=0");
-    expectOneLineRefusal(r, "mesh");
-    EXPECT_CONTAINS(r.err, "meshing with mt at isovalue 0 (" + std::to_string(triangles) + " triangles, ");
+    // (Resident sizes mean nothing under AddressSanitizer: see kUnderAddressSanitizer.)
+    if (!kUnderAddressSanitizer) {
+        const BccFloatGrid s = createBccLevelSetSphereWorldBand(60.0, Vec3d(0.0), std::sqrt(2.0), 3.0);
+        const std::uint64_t triangles = sweepIsovalues(s, Method::MT, {0.0}).triangles[0];
+        r = runToolWords(dir, "-sphere radius=60 lattice=bcc -limit max_memory=100G");
+        const size_t uses = r.out.find("this process uses ");
+        ASSERT_NE(uses, std::string::npos) << r.out;
+        const std::string used = r.out.substr(uses + 18, r.out.find(" now", uses) - uses - 18);
+        const std::uint64_t bound = parseMemorySize(used) + 2 * kMiB;
+        r = runToolWords(dir, "-sphere radius=60 lattice=bcc -limit max_memory=" + std::to_string(bound) +
+                                  " -mesh method=mt iso=0");
+        expectOneLineRefusal(r, "mesh");
+        EXPECT_CONTAINS(r.err, "meshing with mt at isovalue 0 (" + std::to_string(triangles) + " triangles, ");
+    }
     r = runToolWords(dir, "-sphere radius=60 lattice=bcc -limit max_memory=1M -mesh iso=0");
     expectOneLineRefusal(r, "mesh");
     EXPECT_CONTAINS(r.err, "meshing with mmh at isovalue 0 (the block scan of ");
