@@ -166,6 +166,14 @@ std::vector<fs::path> findDataFolders(const Action& a, std::vector<std::string>&
 
 // ---------------------------------------------------------------------------------------------
 
+/// The Cartesian grid of @a v: its float copy for the actions, and the grid itself kept for
+/// -write when its values are of another type.
+void setCartesian(ToolVolume& v, const openvdb::GridBase::Ptr& grid)
+{
+    v.cartesian = toFloatGrid(grid);
+    v.cartesianStored = v.cartesian == grid ? nullptr : grid;
+}
+
 void actionRead(const Action& a, ToolState& state)
 {
     if (a.files.size() != 1) throw UsageError("-read takes exactly one file");
@@ -181,15 +189,17 @@ void actionRead(const Action& a, ToolState& state)
         // as -tobcc or -tocart made it before -write: BCC methods take the one, mc the other.
         std::vector<bool> joined(contents.cartesian.size(), false);
         size_t added = 0;
-        for (const BccFloatGrid& g : contents.bcc) {
+        for (size_t b = 0; b < contents.bcc.size(); ++b) {
+            const BccFloatGrid& g = contents.bcc[b];
             if (!want.empty() && g.name() != want) continue;
             ToolVolume v;
             v.name = g.name();
             v.bcc = g;
+            v.bccDouble = contents.bccDouble[b];
             v.bccSource = "read from " + path;
             for (size_t i = 0; i < contents.cartesian.size(); ++i) {
                 if (!joined[i] && contents.cartesian[i]->getName() == g.name()) {
-                    v.cartesian = toFloatGrid(contents.cartesian[i]);
+                    setCartesian(v, contents.cartesian[i]);
                     joined[i] = true;
                     break;
                 }
@@ -204,7 +214,7 @@ void actionRead(const Action& a, ToolState& state)
             if (joined[i] || (!want.empty() && base->getName() != want)) continue;
             ToolVolume v;
             v.name = base->getName().empty() ? stem : base->getName();
-            v.cartesian = toFloatGrid(base);
+            setCartesian(v, base);
             v.integerValued = allIntegers(*v.cartesian);
             state.volumes.push_back(std::move(v));
             ++added;
@@ -263,17 +273,24 @@ void actionWrite(const Action& a, ToolState& state)
         if (lattice != "both" && lattice != "bcc" && lattice != "cartesian") {
             throw UsageError("-write: lattice=" + lattice + " is not " + kLatticeHelp);
         }
-        std::vector<BccFloatGrid> bcc;
-        openvdb::GridCPtrVec cart;
+        // Every grid in its own value type: double BCC pairs as double, Cartesian grids as read.
+        VdbOutput out;
         for (const ToolVolume& v : state.volumes) {
-            if (v.bcc && lattice != "cartesian") bcc.push_back(*v.bcc);
-            if (v.cartesian && lattice != "bcc") cart.push_back(v.cartesian);
+            if (v.bcc && lattice != "cartesian") {
+                if (v.bccDouble) out.bccDouble.push_back(*v.bccDouble);
+                else out.bcc.push_back(*v.bcc);
+            }
+            if (v.cartesian && lattice != "bcc") {
+                if (v.cartesianStored) out.cartesian.push_back(v.cartesianStored);
+                else out.cartesian.push_back(v.cartesian);
+            }
         }
-        if (bcc.empty() && cart.empty()) {
+        const size_t bccCount = out.bcc.size() + out.bccDouble.size();
+        if (bccCount == 0 && out.cartesian.empty()) {
             throw UsageError("-write " + path + ": no volume has a " + lattice + " lattice to write");
         }
-        writeVdb(path, bcc, cart, openvdb::MetaMap(), state.inputs);
-        std::cout << "wrote " << path << ": " << bcc.size() << " BCC volume(s), " << cart.size()
+        writeVdb(path, out, state.inputs);
+        std::cout << "wrote " << path << ": " << bccCount << " BCC volume(s), " << out.cartesian.size()
                   << " Cartesian grid(s)\n";
         return;
     }
@@ -357,9 +374,17 @@ void actionToBcc(const Action& a, ToolState& state)
     ResampleOptions opt;
     opt.filter = filterOption(a);
     opt.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
-    v.bcc = resampleToBcc(*v.cartesian, opt);
-    v.bcc->setName(v.name);
-    v.bccSource = std::string(a.get("filter", "kaiser")) + " resampling";
+    // A double grid is resampled in double and stays double; int grids resample as float.
+    v.bccDouble.reset();
+    if (auto d = openvdb::gridPtrCast<openvdb::DoubleGrid>(v.cartesianStored)) {
+        v.bccDouble = resampleToBcc(*d, opt);
+        v.bccDouble->setName(v.name);
+        v.bcc = toFloatBcc(*v.bccDouble);
+    } else {
+        v.bcc = resampleToBcc(*v.cartesian, opt);
+        v.bcc->setName(v.name);
+    }
+    v.bccSource = std::string(resampleFilterName(opt.filter)) + " resampling";
     progress.done();
     std::cout << "tobcc " << v.name << ": " << dimsText(v.cartesian->evalActiveVoxelBoundingBox())
               << " -> " << bccDimsText(*v.bcc) << " (" << v.bccSource << ", " << std::fixed
@@ -374,8 +399,15 @@ void actionToCart(const Action& a, ToolState& state)
     ResampleOptions opt;
     opt.filter = filterOption(a);
     opt.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
-    v.cartesian = resampleToCartesian(*v.bcc, opt);
-    v.cartesian->setName(v.name);
+    if (v.bccDouble) {
+        auto d = resampleToCartesian(*v.bccDouble, opt);
+        d->setName(v.name);
+        setCartesian(v, d);
+    } else {
+        v.cartesian = resampleToCartesian(*v.bcc, opt);
+        v.cartesian->setName(v.name);
+        v.cartesianStored = nullptr;
+    }
     std::cout << "tocart " << v.name << ": " << bccDimsText(*v.bcc) << " -> "
               << dimsText(v.cartesian->evalActiveVoxelBoundingBox()) << " (" << std::fixed
               << std::setprecision(2) << seconds(t0) << " s)\n";

@@ -17,10 +17,16 @@ namespace tool {
 /// @brief One volume on the tool's stack: Cartesian, BCC, or both (after a conversion).
 struct ToolVolume {
     std::string name;
-    openvdb::FloatGrid::Ptr cartesian;  ///< may be null
-    std::optional<BccFloatGrid> bcc;    ///< may be empty
+    openvdb::FloatGrid::Ptr cartesian;  ///< may be null; the float copy every action works on
+    std::optional<BccFloatGrid> bcc;    ///< may be empty; likewise
     bool integerValued = false;         ///< all samples integers (8/16-bit raw input)
     std::string bccSource;              ///< how the BCC volume came to be
+    /// The Cartesian grid as read or made, when its values are not float (double, int32, int64):
+    /// what -write writes, so that a conversion keeps the value type. Null for float grids.
+    openvdb::GridBase::Ptr cartesianStored;
+    /// The BCC samples in double precision, when they are (read, or resampled from a double
+    /// grid): what -write writes; @c bcc is then their float copy.
+    std::optional<BccDoubleGrid> bccDouble;
 };
 
 /// @brief What the actions share: volumes (the last is current), the last mesh, input files.

@@ -133,8 +133,22 @@ inline void adviseHugePages(const void* p, size_t bytes)
 template<typename T>
 inline void resizeForWriting(std::vector<T>& v, size_t n)
 {
+    static_assert(std::is_trivially_copyable<T>::value, "the storage is written before resize()");
     v.reserve(n);
-    adviseHugePages(v.data(), n * sizeof(T));
+    const size_t bytes = n * sizeof(T);
+    adviseHugePages(v.data(), bytes);
+    // resize() zero-fills on one thread, and on a fresh allocation most of that is the kernel
+    // faulting the pages in and clearing them. Take those faults on every worker first, one
+    // byte per page of the raw storage (a trivially copyable type's elements are then
+    // constructed over it by resize()), so that resize() only writes memory that is there.
+    if (v.empty() && bytes >= (size_t(4) << 20)) {
+        constexpr size_t kPage = 4096;
+        unsigned char* storage = reinterpret_cast<unsigned char*>(v.data());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, (bytes + kPage - 1) / kPage, 512),
+            [storage](const tbb::blocked_range<size_t>& r) {
+                for (size_t i = r.begin(); i < r.end(); ++i) storage[i * kPage] = 0;
+            });
+    }
     v.resize(n);
 }
 

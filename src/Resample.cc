@@ -588,6 +588,20 @@ void insertLeaves(TreeT& tree, std::vector<typename TreeT::LeafNodeType*>& leave
     leaves.clear();
 }
 
+/// @brief Copy what describes the data from @a src to @a dst: its grid class, units, vector
+/// type and user metadata; not its name, OpenVDB's per-file statistics (file_*), nor BCC tags.
+void copyDescription(const openvdb::GridBase& src, openvdb::GridBase& dst)
+{
+    for (auto it = src.beginMeta(); it != src.endMeta(); ++it) {
+        const std::string& key = it->first;
+        if (key == openvdb::GridBase::META_GRID_NAME || key.compare(0, 5, "file_") == 0 ||
+            key == kBccLatticeMeta || key == kBccVolumeMeta) {
+            continue;
+        }
+        dst.insertMeta(key, *it->second);
+    }
+}
+
 // ---------------------------------------------------------------------------------------------
 // The plan: which output leaves each output tree may get, computed once, then checked against the
 // memory bound (MemoryBudget.h) and executed. Its estimate counts what executing it allocates.
@@ -885,11 +899,9 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
         });
         insertLeaves(out.grid(l).tree(), leaves);
     }
-    if (input.getGridClass() == openvdb::GRID_LEVEL_SET) {
-        out.primary().setGridClass(openvdb::GRID_LEVEL_SET);
-        out.secondary().setGridClass(openvdb::GRID_LEVEL_SET);
-        signedFloodFill(out);
-    }
+    copyDescription(input, out.primary());
+    copyDescription(input, out.secondary());
+    if (input.getGridClass() == openvdb::GRID_LEVEL_SET) signedFloodFill(out);
     return out;
 }
 
@@ -998,10 +1010,8 @@ typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
         }
     });
     insertLeaves(out->tree(), leaves);
-    if (input.primary().getGridClass() == openvdb::GRID_LEVEL_SET) {
-        out->setGridClass(openvdb::GRID_LEVEL_SET);
-        signedFloodFill(*out);
-    }
+    copyDescription(input.primary(), *out);
+    if (input.primary().getGridClass() == openvdb::GRID_LEVEL_SET) signedFloodFill(*out);
     return out;
 }
 

@@ -10,6 +10,7 @@
 #include <openvdb/io/io.h>
 
 #include <algorithm>
+#include <optional>
 #include <cerrno>
 #include <cstdint>
 #include <fstream>
@@ -125,7 +126,9 @@ struct PendingPair {
     openvdb::GridBase::Ptr grids[2]; // indexed by Lattice
 };
 
-BccFloatGrid makeVolume(const PendingPair& pair, const std::string& path)
+/// The pair as a float volume (the working copy every extractor takes); a double pair is also
+/// kept as it was stored, in @a asDouble.
+BccFloatGrid makeVolume(const PendingPair& pair, const std::string& path, std::optional<BccDoubleGrid>& asDouble)
 {
     const auto& p = pair.grids[0];
     const auto& s = pair.grids[1];
@@ -146,8 +149,13 @@ BccFloatGrid makeVolume(const PendingPair& pair, const std::string& path)
         fp = a;
         fs = openvdb::gridPtrCast<openvdb::FloatGrid>(s);
     } else if (auto d = openvdb::gridPtrCast<openvdb::DoubleGrid>(p)) {
+        auto ds = openvdb::gridPtrCast<openvdb::DoubleGrid>(s);
         fp = convertToFloat(*d);
-        fs = convertToFloat(*openvdb::gridPtrCast<openvdb::DoubleGrid>(s));
+        fs = convertToFloat(*ds);
+        const std::string why = BccDoubleGrid::checkTransforms(d->transform(), ds->transform());
+        if (!why.empty()) OPENVDB_THROW(openvdb::ValueError, where << ": " << why);
+        asDouble.emplace(d, ds);
+        asDouble->setName(pair.name);
     }
     if (!fp || !fs) {
         OPENVDB_THROW(openvdb::ValueError, where
@@ -247,8 +255,11 @@ VdbContents pairGrids(
         }
         slot = g;
     }
-    for (const PendingPair& p : pairs)
-        out.bcc.push_back(makeVolume(p, path));
+    for (const PendingPair& p : pairs) {
+        std::optional<BccDoubleGrid> asDouble;
+        out.bcc.push_back(makeVolume(p, path, asDouble));
+        out.bccDouble.push_back(std::move(asDouble));
+    }
     return out;
 }
 
@@ -375,29 +386,51 @@ BccFloatGrid readBccVolume(const std::string& path, const std::string& name)
     return contents.bccVolume(name);
 }
 
+namespace {
+
+/// Tagged shallow copies of a BCC volume's two grids (they share the trees, so tagging them
+/// leaves the caller's grids alone).
+template <typename TreeT>
+void addPair(const BccGrid<TreeT>& v, const std::string& path, std::vector<std::string>& names,
+    openvdb::GridCPtrVec& grids)
+{
+    if (std::find(names.begin(), names.end(), v.name()) != names.end()) {
+        OPENVDB_THROW(openvdb::ValueError, "cannot write VDB file '"
+                                               << path << "': two BCC volumes are both called '"
+                                               << v.name() << "'");
+    }
+    names.push_back(v.name());
+    for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
+        typename openvdb::Grid<TreeT>::Ptr g = v.gridPtr(l)->copy();
+        g->setName(v.name() + (l == Lattice::Primary ? kPrimarySuffix : kSecondarySuffix));
+        g->insertMeta(kBccLatticeMeta, openvdb::StringMetadata(latticeName(l)));
+        g->insertMeta(kBccVolumeMeta, openvdb::StringMetadata(v.name()));
+        grids.push_back(g);
+    }
+}
+
+} // namespace
+
 void writeVdb(const std::string& path, const std::vector<BccFloatGrid>& bcc,
     const openvdb::GridCPtrVec& cartesian, const openvdb::MetaMap& metadata,
     const std::vector<std::string>& inputs)
 {
+    VdbOutput out;
+    out.bcc = bcc;
+    out.cartesian = cartesian;
+    out.metadata = metadata;
+    writeVdb(path, out, inputs);
+}
+
+void writeVdb(const std::string& path, const VdbOutput& out, const std::vector<std::string>& inputs)
+{
     openvdb::initialize();
     openvdb::GridCPtrVec grids;
     std::vector<std::string> names;
-    for (const BccFloatGrid& v : bcc) {
-        if (std::find(names.begin(), names.end(), v.name()) != names.end()) {
-            OPENVDB_THROW(openvdb::ValueError, "cannot write VDB file '"
-                                                   << path << "': two BCC volumes are both called '"
-                                                   << v.name() << "'");
-        }
-        names.push_back(v.name());
-        for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
-            // Shallow copy: shares the tree, so tagging it leaves the caller's grid alone.
-            openvdb::FloatGrid::Ptr g = v.gridPtr(l)->copy();
-            g->setName(v.name() + (l == Lattice::Primary ? kPrimarySuffix : kSecondarySuffix));
-            g->insertMeta(kBccLatticeMeta, openvdb::StringMetadata(latticeName(l)));
-            g->insertMeta(kBccVolumeMeta, openvdb::StringMetadata(v.name()));
-            grids.push_back(g);
-        }
-    }
+    for (const BccFloatGrid& v : out.bcc) addPair(v, path, names, grids);
+    for (const BccDoubleGrid& v : out.bccDouble) addPair(v, path, names, grids);
+    const openvdb::GridCPtrVec& cartesian = out.cartesian;
+    const openvdb::MetaMap& metadata = out.metadata;
     for (const openvdb::GridBase::ConstPtr& g : cartesian) {
         if (!g) {
             OPENVDB_THROW(openvdb::ValueError,
@@ -443,8 +476,25 @@ void writeVdb(const std::string& path, const std::vector<BccFloatGrid>& bcc,
 void writeVdb(
     const std::string& path, const VdbContents& contents, const std::vector<std::string>& inputs)
 {
-    openvdb::GridCPtrVec cartesian(contents.cartesian.begin(), contents.cartesian.end());
-    writeVdb(path, contents.bcc, cartesian, contents.metadata, inputs);
+    // Each BCC volume as it was stored: double pairs as double.
+    VdbOutput out;
+    for (size_t i = 0; i < contents.bcc.size(); ++i) {
+        if (i < contents.bccDouble.size() && contents.bccDouble[i]) {
+            out.bccDouble.push_back(*contents.bccDouble[i]);
+        } else {
+            out.bcc.push_back(contents.bcc[i]);
+        }
+    }
+    out.cartesian.assign(contents.cartesian.begin(), contents.cartesian.end());
+    out.metadata = contents.metadata;
+    writeVdb(path, out, inputs);
+}
+
+BccFloatGrid toFloatBcc(const BccDoubleGrid& volume)
+{
+    BccFloatGrid out(convertToFloat(volume.primary()), convertToFloat(volume.secondary()));
+    out.setName(volume.name());
+    return out;
 }
 
 openvdb::FloatGrid::Ptr toFloatGrid(const openvdb::GridBase::Ptr& grid)

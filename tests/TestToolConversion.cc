@@ -22,16 +22,17 @@ struct VdbInit {
     VdbInit() { openvdb::initialize(); }
 } sInit;
 
-/// Every grid of a .vdb file by name.
-std::map<std::string, openvdb::FloatGrid::Ptr> gridsOf(const std::string& path)
+/// Every grid of a .vdb file of value type GridT, by name.
+template <typename GridT = openvdb::FloatGrid>
+std::map<std::string, typename GridT::Ptr> gridsOf(const std::string& path)
 {
     openvdb::io::File f(path);
     f.open();
-    std::map<std::string, openvdb::FloatGrid::Ptr> out;
+    std::map<std::string, typename GridT::Ptr> out;
     const openvdb::GridPtrVecPtr grids = f.getGrids();
     for (const auto& base : *grids) {
-        auto g = openvdb::gridPtrCast<openvdb::FloatGrid>(base);
-        EXPECT_TRUE(g) << base->getName() << " is not a float grid";
+        auto g = openvdb::gridPtrCast<GridT>(base);
+        EXPECT_TRUE(g) << base->getName() << " is a " << base->valueType() << " grid";
         if (g) out[g->getName()] = g;
     }
     return out;
@@ -45,13 +46,14 @@ std::string metaText(const openvdb::GridBase& g, const std::string& key)
 }
 
 /// Same values and active states everywhere either grid stores something, bit for bit.
-bool sameVoxels(const openvdb::FloatGrid& a, const openvdb::FloatGrid& b)
+template <typename GridT> bool sameVoxels(const GridT& a, const GridT& b)
 {
+    using ValueT = typename GridT::ValueType;
     if (a.activeVoxelCount() != b.activeVoxelCount() || a.tree().leafCount() != b.tree().leafCount()) return false;
     auto acc = b.getConstAccessor();
     for (auto it = a.cbeginValueAll(); it; ++it) {
         const openvdb::Coord c = it.getCoord();
-        const float va = *it, vb = acc.getValue(c);
+        const ValueT va = *it, vb = acc.getValue(c);
         if (std::memcmp(&va, &vb, sizeof va) != 0 || it.isValueOn() != acc.isValueOn(c)) return false;
     }
     return true;
@@ -127,4 +129,57 @@ TEST(ToolConversion, LevelSetsAndFogVolumesNeedNoIsovalue)
     EXPECT_EQ(r.exitCode, 2);
     EXPECT_CONTAINS(r.err, "iso=VALUE");
     EXPECT_CONTAINS(r.err, "level set");
+}
+
+TEST(ToolConversion, DoubleGridsStayDoubleThroughReadResampleAndWrite)
+{
+    TempDir dir("double");
+    // A double fog volume with user metadata, written by plain OpenVDB; values 1/3 apart that a
+    // float cannot hold exactly.
+    auto fog = openvdb::DoubleGrid::create(0.0);
+    fog->setName("density");
+    fog->setGridClass(openvdb::GRID_FOG_VOLUME);
+    fog->insertMeta("units", openvdb::StringMetadata("g/cm3"));
+    fog->setTransform(openvdb::math::Transform::createLinearTransform(0.5));
+    for (auto c = openvdb::CoordBBox(openvdb::Coord(-6), openvdb::Coord(6)).begin(); c; ++c) {
+        fog->tree().setValue(*c, std::max(0.0, 1.0 - (*c).asVec3d().length() / 5.0) / 3.0 * 2.0);
+    }
+    openvdb::io::File(dir.file("in.vdb")).write({fog});
+
+    // Read and written back: still double, bit for bit.
+    ToolRun r = runToolWords(dir, "-read in.vdb -write same.vdb");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    {
+        const auto a = gridsOf<openvdb::DoubleGrid>(dir.file("in.vdb"));
+        const auto b = gridsOf<openvdb::DoubleGrid>(dir.file("same.vdb"));
+        ASSERT_EQ(b.size(), 1u);
+        EXPECT_TRUE(sameVoxels(*a.at("density"), *b.at("density")));
+        EXPECT_EQ(metaText(*b.at("density"), "units"), "g/cm3");
+        EXPECT_EQ(b.at("density")->getGridClass(), openvdb::GRID_FOG_VOLUME);
+    }
+    // Resampled: the BCC pair is double too, with the class and metadata; meshes with no iso=.
+    r = runToolWords(dir, "-read in.vdb -tobcc -write bcc.vdb");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const auto bcc = gridsOf<openvdb::DoubleGrid>(dir.file("bcc.vdb"));
+    ASSERT_EQ(bcc.size(), 3u);
+    for (const char* name : {"density", "density.primary", "density.secondary"}) {
+        ASSERT_TRUE(bcc.count(name)) << name;
+        EXPECT_EQ(bcc.at(name)->getGridClass(), openvdb::GRID_FOG_VOLUME) << name;
+        EXPECT_EQ(metaText(*bcc.at(name), "units"), "g/cm3") << name;
+    }
+    for (const char* m : {"mt", "mmh", "mc"}) {
+        r = runToolWords(dir, std::string("-read bcc.vdb -mesh method=") + m);
+        EXPECT_EQ(r.exitCode, 0) << m << ": " << r.err;
+        EXPECT_CONTAINS(r.out, "iso=0.5:");
+    }
+    // And back again, bit for bit, grid by grid.
+    r = runToolWords(dir, "-read bcc.vdb -write again.vdb");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const auto again = gridsOf<openvdb::DoubleGrid>(dir.file("again.vdb"));
+    ASSERT_EQ(again.size(), bcc.size());
+    for (const auto& [name, g] : bcc) {
+        ASSERT_TRUE(again.count(name)) << name;
+        EXPECT_TRUE(sameVoxels(*g, *again.at(name))) << name;
+        EXPECT_EQ(g->transform(), again.at(name)->transform()) << name;
+    }
 }

@@ -134,8 +134,10 @@ openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box);
 /// A dense X×Y×Z input therefore gives exactly the bccDimensions box. Input voxels that are
 /// not active read as the tree stores them (inactive value, tile value or background).
 /// Every inactive output sample, inside the output's leaves or not, reads the input's
-/// background, so that a surface meeting the box closes against it as in the input. Level-set input (GRID_LEVEL_SET)
-/// gives a level-set output, signed-flood-filled so that the inside reads negative.
+/// background, so that a surface meeting the box closes against it as in the input.
+/// Level-set input (GRID_LEVEL_SET) gives a level-set output, signed-flood-filled so that the
+/// inside reads negative. The output grids keep the input's class (level set, fog volume),
+/// units and user metadata.
 ///
 /// Cost: separable per lattice (x, y, then z passes over leaf-sized blocks of 8³ output
 /// samples with precomputed 1D weight tables), parallel over output leaves.

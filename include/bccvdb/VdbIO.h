@@ -7,6 +7,7 @@
 
 #include <openvdb/openvdb.h>
 
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -20,7 +21,10 @@ namespace bccvdb {
 /// Cartesian and is kept as stored (any value type; level sets and fog volumes keep their class).
 struct VdbContents {
     std::string path;                              ///< the file read (for messages)
-    std::vector<BccFloatGrid> bcc;                 ///< BCC volumes, in file order
+    std::vector<BccFloatGrid> bcc;                 ///< BCC volumes, in file order, as float
+    /// Per entry of @c bcc: the volume as stored when its grids hold doubles (else empty), so
+    /// that writing the contents back keeps the value type.
+    std::vector<std::optional<BccDoubleGrid>> bccDouble;
     std::vector<openvdb::GridBase::Ptr> cartesian; ///< the other grids, in file order
     openvdb::MetaMap metadata;                     ///< file-level metadata
 
@@ -38,7 +42,8 @@ struct VdbContents {
 };
 
 /// @brief Read every grid of a .vdb file and pair up the BCC volumes.
-/// @details Double-precision BCC pairs are converted to float. Everything is read now (no
+/// @details Double-precision BCC pairs are converted to float in @c bcc and kept as they are in
+///          @c bccDouble. Everything is read now (no
 ///          delayed loading), so later accesses cannot fail on a damaged file.
 /// @throw openvdb::IoError if the file is missing, unreadable, not a VDB file, truncated or
 ///        corrupt (OpenVDB's own exceptions are caught and reported on one line with the path)
@@ -63,7 +68,23 @@ void writeVdb(const std::string& path, const std::vector<BccFloatGrid>& bcc,
     const openvdb::MetaMap& metadata = openvdb::MetaMap(),
     const std::vector<std::string>& inputs = {});
 
-/// @brief Write what readVdb() returned (after changes, perhaps) back out.
+/// @brief What writeVdb() writes: BCC volumes of either precision, Cartesian grids of any type
+/// (written as they are) and file metadata.
+struct VdbOutput {
+    std::vector<BccFloatGrid> bcc;
+    std::vector<BccDoubleGrid> bccDouble;
+    openvdb::GridCPtrVec cartesian;
+    openvdb::MetaMap metadata;
+};
+
+/// @brief Write @a out to a .vdb file, atomically, with the checks and tags described above.
+void writeVdb(const std::string& path, const VdbOutput& out, const std::vector<std::string>& inputs = {});
+
+/// @brief A double-precision BCC volume as float: values, transforms, names and metadata.
+BccFloatGrid toFloatBcc(const BccDoubleGrid& volume);
+
+/// @brief Write what readVdb() returned (after changes, perhaps) back out; double pairs are
+/// written as double.
 void writeVdb(const std::string& path, const VdbContents& contents,
     const std::vector<std::string>& inputs = {});
 
