@@ -51,9 +51,13 @@ endif()
 add_library(vdb_bcc_args STATIC houdini_free_tools/ToolArgs.cc)
 target_include_directories(vdb_bcc_args PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/houdini_free_tools)
 
-file(GLOB VDB_BCC_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/houdini_free_tools/vdb_bcc*.cc)
-add_executable(vdb_bcc ${VDB_BCC_SOURCES})
-target_link_libraries(vdb_bcc PRIVATE bccvdb vdb_bcc_args)
+# The actions (vdb_bcc_*.cc) are a library of their own, so that the tests can check the real
+# action table; vdb_bcc.cc is the main().
+file(GLOB VDB_BCC_ACTION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/houdini_free_tools/vdb_bcc_*.cc)
+add_library(vdb_bcc_actions STATIC ${VDB_BCC_ACTION_SOURCES})
+target_link_libraries(vdb_bcc_actions PUBLIC bccvdb vdb_bcc_args)
+add_executable(vdb_bcc houdini_free_tools/vdb_bcc.cc)
+target_link_libraries(vdb_bcc PRIVATE vdb_bcc_actions)
 
 if(BCCVDB_BUILD_BENCH)
     # One executable per bench/*.cc; each prints its own tables (medians and ratios).
@@ -78,7 +82,7 @@ if(BCCVDB_BUILD_TESTS)
     file(GLOB BCCVDB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.cc)
     add_executable(bccvdb_tests ${BCCVDB_TEST_SOURCES})
     target_include_directories(bccvdb_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
-    target_link_libraries(bccvdb_tests PRIVATE bccvdb vdb_bcc_args GTest::gtest GTest::gtest_main)
+    target_link_libraries(bccvdb_tests PRIVATE bccvdb vdb_bcc_actions GTest::gtest GTest::gtest_main)
     target_compile_definitions(bccvdb_tests PRIVATE
         BCCVDB_SHARED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
         BCCVDB_PROJECT_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

@@ -144,7 +144,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size)
             bool known = false;
             for (const ActionSpec& sp : specs) {
                 known |= "-" + sp.name == s;
-                for (const auto& o : sp.options) known |= o.first == s;
+                for (const auto& o : sp.options) known |= o.key == s;
             }
             FUZZ_CHECK(known, "suggestion '%s' is neither an action nor an option", s.c_str());
         }
@@ -157,7 +157,7 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size)
         FUZZ_CHECK(it->takesFile || a.files.empty(), "-%s got files", a.name.c_str());
         for (const auto& o : a.options) {
             const bool declared = std::any_of(it->options.begin(), it->options.end(),
-                [&](const auto& d) { return d.first == o.first; });
+                [&](const auto& d) { return d.key == o.first; });
             FUZZ_CHECK(declared, "-%s got undeclared option '%s'", a.name.c_str(), o.first.c_str());
         }
         parseValues(a);

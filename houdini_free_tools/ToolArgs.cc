@@ -75,6 +75,31 @@ std::string closestMatch(const std::string& word, const std::vector<std::string>
 
 namespace {
 
+/// The one check of every option value: its choices, or its own check.
+void checkValue(const ActionSpec& action, const OptionSpec& option, const std::string& value)
+{
+    const std::string said = "-" + action.name + ": " + option.key + "=" + value;
+    if (!option.choices.empty()) {
+        if (std::find(option.choices.begin(), option.choices.end(), value) != option.choices.end()) return;
+        std::string list;
+        for (const std::string& c : option.choices) list += (list.empty() ? "" : ", ") + c;
+        const std::string guess = closestMatch(value, option.choices);
+        throw UsageError(said + " is not one of " + list + (guess.empty() ? "" : "; did you mean '" + guess + "'?"));
+    }
+    if (!option.check) return;
+    try {
+        option.check(value);
+    } catch (const UsageError& e) {
+        throw UsageError(said + " " + e.what()); // "is not an integer"
+    } catch (const std::exception& e) {
+        // Library parsers throw openvdb exceptions, whose text starts with their type's name.
+        std::string why = e.what();
+        const size_t colon = why.find("Error: ");
+        if (colon != std::string::npos && colon < 16) why = why.substr(colon + 7);
+        throw UsageError(said + ": " + why);
+    }
+}
+
 bool isActionToken(const std::string& s)
 {
     return s.size() >= 2 && s[0] == '-' && (std::isalpha(static_cast<unsigned char>(s[1])) ||
@@ -113,7 +138,7 @@ std::vector<Action> parseArguments(const std::vector<std::string>& args,
         if (eq != std::string::npos && eq > 0 && arg.find('/') > eq) {
             const std::string key = arg.substr(0, eq);
             std::vector<std::string> keys;
-            for (const auto& o : current->options) keys.push_back(o.first);
+            for (const auto& o : current->options) keys.push_back(o.key);
             if (std::find(keys.begin(), keys.end(), key) == keys.end()) {
                 const std::string guess = closestMatch(key, keys);
                 std::ostringstream os;
@@ -129,7 +154,11 @@ std::vector<Action> parseArguments(const std::vector<std::string>& args,
             if (out.back().options.count(key)) {
                 throw UsageError("-" + current->name + ": option '" + key + "' given twice");
             }
-            out.back().options[key] = arg.substr(eq + 1);
+            const std::string value = arg.substr(eq + 1);
+            checkValue(*current, *std::find_if(current->options.begin(), current->options.end(),
+                                     [&](const OptionSpec& o) { return o.key == key; }),
+                value);
+            out.back().options[key] = value;
             continue;
         }
         if (!current->takesFile) {
@@ -138,6 +167,40 @@ std::vector<Action> parseArguments(const std::vector<std::string>& args,
         out.back().files.push_back(arg);
     }
     return out;
+}
+
+OptionSpec choiceOption(const std::string& key, const std::string& help, std::vector<std::string> choices)
+{
+    return OptionSpec{key, help, std::move(choices), {}};
+}
+
+OptionSpec integerOption(const std::string& key, const std::string& help)
+{
+    return OptionSpec{key, help, {}, [](const std::string& text) {
+                          char* end = nullptr;
+                          const long v = std::strtol(text.c_str(), &end, 10);
+                          if (text.empty() || end != text.c_str() + text.size() || v < -2147483647L ||
+                              v > 2147483647L) {
+                              throw UsageError("is not an integer");
+                          }
+                      }};
+}
+
+OptionSpec numberOption(const std::string& key, const std::string& help)
+{
+    return OptionSpec{key, help, {}, [](const std::string& text) {
+                          char* end = nullptr;
+                          const double v = std::strtod(text.c_str(), &end);
+                          if (text.empty() || end != text.c_str() + text.size() || !std::isfinite(v)) {
+                              throw UsageError("is not a finite number");
+                          }
+                      }};
+}
+
+OptionSpec checkedOption(const std::string& key, const std::string& help,
+    std::function<void(const std::string&)> check)
+{
+    return OptionSpec{key, help, {}, std::move(check)};
 }
 
 std::vector<int> parseIntList(const std::string& text, const std::string& what)

@@ -298,6 +298,9 @@ void actionWrite(const Action& a, ToolState& state)
         const ToolVolume& v = state.volumes.back();
         const RawType type = parseRawType(a.get("type", v.integerValued ? "uint8" : "float32"));
         const std::string lattice = a.get("lattice", v.bcc ? "bcc" : "cartesian");
+        if (lattice == "both") {
+            throw UsageError("-write " + path + ": a .raw file holds one lattice (lattice=bcc or cartesian)");
+        }
         if (lattice == "bcc") {
             if (!v.bcc) throw UsageError("-write: the current volume has no BCC samples (use -tobcc)");
             const InterleavedExtent e = writeRawBcc(path, *v.bcc, type, InterleavedExtent(), state.inputs);
@@ -447,11 +450,11 @@ void actionInfo(const Action&, ToolState& state)
 
 Boundary boundaryOption(const Action& a)
 {
-    const std::string b = a.get("boundary", "active");
-    if (b == "active") return Boundary::Active;
-    if (b == "allactive") return Boundary::AllActive;
-    if (b == "primary") return Boundary::AllPrimaryActive;
-    throw UsageError("-" + a.name + ": boundary=" + b + " is not active, allactive or primary");
+    Boundary b = Boundary::Active;
+    if (a.has("boundary") && !parseBoundary(a.get("boundary"), b)) {
+        throw UsageError("-" + a.name + ": boundary=" + a.get("boundary") + " is not a boundary rule");
+    }
+    return b;
 }
 
 void actionMesh(const Action& a, ToolState& state)
@@ -629,8 +632,16 @@ void actionPaper(const Action& a, ToolState& state)
     // Marschner–Lobb and the sphere, sampled independently on both lattices over [−1,1]³ at the
     // paper's sizes (40³ and 28×28×56) and quantised to 8 bits (Table 1).
     ToolState local;
-    local.volumes.push_back(ToolVolume{"mlobb", createCartesianMarschnerLobb(40, true),
-        createBccMarschnerLobb(28, true), true, "sampled independently"});
+    auto generatedVolume = [](const std::string& name, openvdb::FloatGrid::Ptr cart, BccFloatGrid bcc) {
+        ToolVolume v;
+        v.name = name;
+        v.cartesian = std::move(cart);
+        v.bcc = std::move(bcc);
+        v.integerValued = true;
+        v.bccSource = "sampled independently";
+        return v;
+    };
+    local.volumes.push_back(generatedVolume("mlobb", createCartesianMarschnerLobb(40, true), createBccMarschnerLobb(28, true)));
     {
         auto cart = sampleCartesian(radialRamp, openvdb::CoordBBox(openvdb::Coord(0), openvdb::Coord(39)),
             2.0 / 39, openvdb::Vec3d(-1.0));
@@ -638,7 +649,7 @@ void actionPaper(const Action& a, ToolState& state)
         BccFloatGrid bcc = sampleBcc(radialRamp, BccBox{box, box}, 2.0 / 27, openvdb::Vec3d(-1.0));
         cart->setName("sphere");
         bcc.setName("sphere");
-        local.volumes.push_back(ToolVolume{"sphere", cart, bcc, true, "sampled independently"});
+        local.volumes.push_back(generatedVolume("sphere", cart, bcc));
     }
     const size_t generated = local.volumes.size();
     std::ostringstream used;
@@ -730,7 +741,7 @@ void actionHelp(const Action&, ToolState&)
                  "  (no arguments: the paper's experiment on every shipped volume, into results/)\n\n";
     for (const ActionSpec& s : actionSpecs()) {
         std::cout << "  -" << s.name << (s.takesFile ? " FILE" : "") << "\n      " << s.help << "\n";
-        for (const auto& o : s.options) std::cout << "      " << o.first << "=  " << o.second << "\n";
+        for (const auto& o : s.options) std::cout << "      " << o.key << "=  " << o.help << "\n";
     }
     std::cout << "\nexample: vdb_bcc -read fuel.raw dims=64,64,64 type=uint8 -tobcc -write fuel_bcc.vdb\n"
                  "         vdb_bcc -limit max_memory=8G -read ct.raw dims=1024,1024,1024 type=uint16 -info\n";
@@ -746,55 +757,104 @@ ToolVolume& ToolState::current(const std::string& action)
     return volumes.back();
 }
 
+namespace {
+
+std::vector<std::string> methodNames()
+{
+    std::vector<std::string> out;
+    for (Method m : allMethods()) out.push_back(methodName(m));
+    return out;
+}
+
+std::vector<std::string> filterNames()
+{
+    std::vector<std::string> out;
+    for (ResampleFilter f : allResampleFilters()) out.push_back(resampleFilterName(f));
+    return out;
+}
+
+std::vector<std::string> boundaryNames()
+{
+    std::vector<std::string> out;
+    for (Boundary b : allBoundaries()) out.push_back(boundaryName(b));
+    return out;
+}
+
+std::vector<std::string> conventionNames()
+{
+    std::vector<std::string> out;
+    for (BoundaryConvention c : allConventions()) out.push_back(conventionName(c));
+    out.push_back("all");
+    return out;
+}
+
+const std::vector<std::string> kLattices = {"cartesian", "bcc", "both"};
+
+} // namespace
+
+OptionSpec filterSpec(const std::string& help)
+{
+    return choiceOption("filter", help + ": " + resampleFilterNames() + " (kaiser)", filterNames());
+}
+
 const std::vector<ActionSpec>& actionSpecs()
 {
+    const auto rawType = [](const std::string& t) { parseRawType(t); };
     static const std::vector<ActionSpec> specs = {
         {"read", "read a .vdb (every BCC volume and scalar grid) or a .raw volume",
-            {{"dims", "X,Y,Z of a raw file (default: from a name like neghip_64x64x64_uint8.raw)"},
-                {"type", "uint8 | uint16 | float32 of a raw file"},
-                {"lattice", "cartesian | bcc (raw in the Eq. 7 layout) (cartesian)"},
-                {"spacing", "voxel size h, or BCC spacing T, in world units (1)"},
-                {"grid", "read only the volume or grid of this name"}},
+            {checkedOption("dims", "X,Y,Z of a raw file (default: from a name like neghip_64x64x64_uint8.raw)",
+                 [](const std::string& t) { parseRawDims(t); }),
+                checkedOption("type", "uint8 | uint16 | float32 of a raw file", rawType),
+                choiceOption("lattice", "cartesian | bcc (raw in the Eq. 7 layout) (cartesian)", {"cartesian", "bcc"}),
+                numberOption("spacing", "voxel size h, or BCC spacing T, in world units (1)"),
+                {"grid", "read only the volume or grid of this name", {}, {}}},
             true},
         {"write", "write volumes (.vdb, .raw) or the last mesh (.ply, .obj, .stl)",
-            {{"type", "raw sample type uint8 | uint16 | float32"},
-                {"lattice", ".vdb: both | bcc | cartesian (both); .raw: bcc | cartesian"},
-                {"format", "ply: binary | ascii (binary)"}},
+            {checkedOption("type", "raw sample type uint8 | uint16 | float32", rawType),
+                choiceOption("lattice", ".vdb: both | bcc | cartesian (both); .raw: bcc | cartesian", kLattices),
+                choiceOption("format", "ply: binary | ascii (binary)", {"binary", "ascii"})},
             true},
         {"ml", "Marschner–Lobb on [-1,1]^3 (paper Section 9)",
-            {{"dim", "samples per axis: Cartesian n, or BCC m primary and m secondary (40 / 28)"},
-                {"bccdim", "with lattice=both: BCC samples per axis (28)"},
-                {"lattice", "cartesian | bcc | both (both)"}, {"bits", "8 to quantise round(255·ρ) (32)"}},
+            {integerOption("dim", "samples per axis: Cartesian n, or BCC m primary and m secondary (40 / 28)"),
+                integerOption("bccdim", "with lattice=both: BCC samples per axis (28)"),
+                choiceOption("lattice", "cartesian | bcc | both (both)", kLattices),
+                choiceOption("bits", "8 to quantise round(255·ρ) (32)", {"8", "32"})},
             false},
         {"sphere", "narrow-band level-set sphere centred at the origin",
-            {{"radius", "world units (20)"}, {"voxel", "Cartesian voxel size h; BCC gets T = √2·h (1)"},
-                {"halfwidth", "band half-width in Cartesian voxels (3)"}, {"lattice", "cartesian | bcc | both (both)"}},
+            {numberOption("radius", "world units (20)"),
+                numberOption("voxel", "Cartesian voxel size h; BCC gets T = √2·h (1)"),
+                numberOption("halfwidth", "band half-width in Cartesian voxels (3)"),
+                choiceOption("lattice", "cartesian | bcc | both (both)", kLattices)},
             false},
         {"tobcc", "resample the current Cartesian grid to BCC (T = √2·h)",
-            {{"filter", "kaiser | linear | nearest (kaiser)"}}, false},
+            {filterSpec("reconstruction filter")}, false},
         {"tocart", "resample the current BCC volume to a Cartesian grid (h = T/√2)",
-            {{"filter", "kaiser | linear | nearest (kaiser)"}}, false},
+            {filterSpec("reconstruction filter")}, false},
         {"info", "print dimensions, lattice, spacing, value range, active counts, memory", {}, false},
         {"mesh", "extract an isosurface of the current volume",
-            {{"method", "mt | mo | mo3b | moavg | mmo | mmh | mc (mmh for BCC, mc for Cartesian)"},
-                {"iso", "isovalue (default: 0 for a level set, 0.5 for a fog volume; others need it)"},
-                {"boundary", "active | allactive | primary (active)"},
-                {"threads", "worker threads, 0 = all (0)"}},
+            {choiceOption("method", "mt | mo | mo3b | moavg | mmo | mmh | mc (mmh for BCC, mc for Cartesian)",
+                 methodNames()),
+                numberOption("iso", "isovalue (default: 0 for a level set, 0.5 for a fog volume; others need it)"),
+                choiceOption("boundary", "active | allactive | primary (active)", boundaryNames()),
+                integerOption("threads", "worker threads, 0 = all (0)")},
             false},
         {"theory", "Section 8's triangles-per-cell model from our case tables, beside the paper's", {}, false},
         {"sweep", "Tables 2–4 of the current volume over 255 isovalues, with CSV and plots",
-            {{"out", "output folder (results)"}, {"boundary", "open | closed | paper | all (all)"},
-                {"filter", "resampling filter if the volume has no BCC samples yet (kaiser)"}},
+            {{"out", "output folder (results)", {}, {}},
+                choiceOption("boundary", "open | closed | paper | all (all)", conventionNames()),
+                filterSpec("resampling filter if the volume has no BCC samples yet")},
             false},
         {"paper", "the paper's experiment on Marschner–Lobb, a sphere and every real volume found",
-            {{"out", "output folder (results)"},
-                {"data", "the one folder of .raw volumes (default: $BCCVDB_DATA, data/, ../shared/data)"},
-                {"boundary", "open | closed | paper | all (all)"}},
+            {{"out", "output folder (results)", {}, {}},
+                {"data", "the one folder of .raw volumes (default: $BCCVDB_DATA, data/, ../shared/data)", {}, {}},
+                choiceOption("boundary", "open | closed | paper | all (all)", conventionNames())},
             false},
         {"compare", "mesh the current volume with OpenVDB's volumeToMesh and with BCC methods, side by side",
             compareOptions(), false},
         {"limit", "bound the memory of this process for the actions after it: a step that would need more is refused before it allocates",
-            {{"max_memory", "SIZE: 512M, 8G, 1.5G, bytes; auto = what the machine has available (auto)"}}, false},
+            {checkedOption("max_memory", "SIZE: 512M, 8G, 1.5G, bytes; auto = what the machine has available (auto)",
+                [](const std::string& t) { parseMemorySize(t); })},
+            false},
         {"help", "list the actions", {}, false},
     };
     return specs;

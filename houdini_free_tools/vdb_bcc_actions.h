@@ -49,7 +49,9 @@ ResampleFilter filterOption(const Action& action);
 /// -compare: volumeToMesh against the BCC methods on the current volume (vdb_bcc_compare.cc).
 void actionCompare(const Action& action, ToolState& state);
 /// The options -compare accepts, for the action table.
-std::vector<std::pair<std::string, std::string>> compareOptions();
+std::vector<OptionSpec> compareOptions();
+/// The filter= option, declared with the library's filter names; @a help says what it is for.
+OptionSpec filterSpec(const std::string& help);
 
 } // namespace tool
 } // namespace bccvdb

@@ -217,17 +217,25 @@ void printTiming(const std::vector<Row>& rows, int reps, int threads)
 
 } // namespace
 
-std::vector<std::pair<std::string, std::string>> compareOptions()
+std::vector<OptionSpec> compareOptions()
 {
-    return {{"iso", "isovalue (0 for level sets)"},
-        {"methods", "comma-separated methods (mc,mt,mmo,mmh)"},
-        {"reps", "timed runs per mesher and thread count, after a warm-up (5)"},
-        {"threads", "the second thread count timed, beside 1 (2)"},
-        {"ref", "reference mesh (.ply or .obj) to measure the error against"},
-        {"surface", "auto | none: detect an analytic surface from the samples (auto)"},
-        {"normals", "face | mesh | gradient: normals written with out= (gradient)"},
-        {"out", "write every mesh as OUT_<method>.ply"},
-        {"filter", "resampling filter when one lattice is missing: kaiser | linear | nearest (kaiser)"}};
+    return {numberOption("iso", "isovalue (0 for level sets)"),
+        checkedOption("methods", "comma-separated methods (mc,mt,mmo,mmh)",
+            [](const std::string& text) {
+                std::stringstream ss(text);
+                std::string name;
+                Method m;
+                while (std::getline(ss, name, ',')) {
+                    if (!parseMethod(name, m)) throw UsageError("names no method '" + name + "'");
+                }
+            }),
+        integerOption("reps", "timed runs per mesher and thread count, after a warm-up (5)"),
+        integerOption("threads", "the second thread count timed, beside 1 (2)"),
+        {"ref", "reference mesh (.ply or .obj) to measure the error against", {}, {}},
+        choiceOption("surface", "auto | none: detect an analytic surface from the samples (auto)", {"auto", "none"}),
+        choiceOption("normals", "face | mesh | gradient: normals written with out= (gradient)", {"face", "mesh", "gradient"}),
+        {"out", "write every mesh as OUT_<method>.ply", {}, {}},
+        filterSpec("resampling filter when one lattice is missing")};
 }
 
 void actionCompare(const Action& a, ToolState& state)

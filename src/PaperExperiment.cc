@@ -22,9 +22,16 @@ const char* conventionName(BoundaryConvention c)
     return "?";
 }
 
+const std::vector<BoundaryConvention>& allConventions()
+{
+    static const std::vector<BoundaryConvention> all = {
+        BoundaryConvention::Open, BoundaryConvention::Closed, BoundaryConvention::Paper};
+    return all;
+}
+
 bool parseConvention(const std::string& name, BoundaryConvention& out)
 {
-    for (auto c : {BoundaryConvention::Open, BoundaryConvention::Closed, BoundaryConvention::Paper}) {
+    for (auto c : allConventions()) {
         if (name == conventionName(c)) {
             out = c;
             return true;

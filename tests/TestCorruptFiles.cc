@@ -239,11 +239,12 @@ TEST(CorruptFiles, ToolRefusesBadRawInputWithOneLine)
     writeText(dir.file("w.raw"), std::string(512, '\x07'));
     expectOneLineError(runTool(dir, {"-read", "w.raw", "dims=9,8,8", "type=uint8"}), 1,
         {"w.raw", "576 bytes"}, "wrong dims");
-    expectOneLineError(runTool(dir, {"-read", "w.raw", "dims=8,8,8", "type=int7"}), 1,
+    // Option values are checked when the command line is parsed: a usage error, exit 2.
+    expectOneLineError(runTool(dir, {"-read", "w.raw", "dims=8,8,8", "type=int7"}), 2,
         {"int7", "uint8"}, "unknown type");
-    expectOneLineError(runTool(dir, {"-read", "w.raw", "dims=0,8,8"}), 1, {"positive"}, "zero dims");
-    expectOneLineError(runTool(dir, {"-read", "w.raw", "dims=-1,8,8"}), 1, {"-1,8,8"}, "negative dims");
-    expectOneLineError(runTool(dir, {"-read", "w.raw", "dims=8,8"}), 1, {"8,8"}, "two dims");
+    expectOneLineError(runTool(dir, {"-read", "w.raw", "dims=0,8,8"}), 2, {"positive"}, "zero dims");
+    expectOneLineError(runTool(dir, {"-read", "w.raw", "dims=-1,8,8"}), 2, {"-1,8,8"}, "negative dims");
+    expectOneLineError(runTool(dir, {"-read", "w.raw", "dims=8,8"}), 2, {"8,8"}, "two dims");
     expectOneLineError(runTool(dir, {"-read", "w.raw"}), 2, {"dims="}, "no dims");
     // float32 samples that are NaN or infinite.
     std::vector<float> f(8, 1.0f);
@@ -330,7 +331,7 @@ TEST(CorruptFiles, ToolExplainsMistypedCommandLines)
     expectOneLineError(runTool(dir, {"-ml", "-mesh", "methd=mt", "iso=0"}), 2,
         {"did you mean 'method'?"}, "option");
     expectOneLineError(runTool(dir, {"-ml", "-mesh", "method=mtt", "iso=0"}), 2,
-        {"'mtt'", "did you mean 'mt'?"}, "method");
+        {"method=mtt", "did you mean 'mt'?"}, "method");
     expectOneLineError(runTool(dir, {"-ml", "-mesh", "iso=abc"}), 2, {"iso=abc", "not a finite number"},
         "number");
     expectOneLineError(runTool(dir, {"-ml", "-mesh", "iso=nan"}), 2, {"iso=nan"}, "NaN isovalue");

@@ -575,7 +575,7 @@ TEST(ResourceLimits, TheToolRefusesInOneLineWithEstimateAndBound)
     // A bad size is a usage error, and -help lists the action.
     r = runToolWords(dir, "-limit max_memory=4X -ml");
     EXPECT_EQ(r.exitCode, 2);
-    EXPECT_CONTAINS(r.err, "max_memory=4X is not a size");
+    EXPECT_CONTAINS(r.err, "max_memory=4X: bad memory size '4X'");
     r = runToolWords(dir, "-help");
     EXPECT_CONTAINS(r.out, "-limit");
     EXPECT_CONTAINS(r.out, "max_memory=");

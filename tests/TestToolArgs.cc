@@ -9,10 +9,10 @@ namespace {
 const std::vector<ActionSpec>& specs()
 {
     static const std::vector<ActionSpec> s = {
-        {"read", "read a file", {{"dims", ""}, {"type", ""}, {"lattice", ""}}, true},
-        {"mesh", "mesh", {{"method", ""}, {"iso", ""}}, false},
+        {"read", "read a file", {{"dims", "", {}, {}}, {"type", "", {}, {}}, {"lattice", "", {}, {}}}, true},
+        {"mesh", "mesh", {{"method", "", {}, {}}, {"iso", "", {}, {}}}, false},
         {"write", "write", {}, true},
-        {"tobcc", "resample", {{"filter", ""}}, false},
+        {"tobcc", "resample", {{"filter", "", {}, {}}}, false},
     };
     return s;
 }

@@ -7,6 +7,8 @@
 #include <bccvdb/PolygonMesh.h>
 
 #include <cstdint>
+#include <string>
+#include <vector>
 
 namespace bccvdb {
 
@@ -42,6 +44,13 @@ enum class Boundary : std::uint8_t {
     /// zero-valued secondary samples. On a Cartesian grid it equals AllActive.
     AllPrimaryActive,
 };
+
+/// Every boundary rule, in the order above.
+const std::vector<Boundary>& allBoundaries();
+/// Command-line name: "active", "allactive", "primary".
+const char* boundaryName(Boundary b);
+/// Parse a command-line name; false for an unknown one.
+bool parseBoundary(const std::string& name, Boundary& out);
 
 struct ExtractionOptions {
     Boundary boundary = Boundary::Active;

@@ -19,6 +19,8 @@ enum class BoundaryConvention {
     Closed, ///< beyond the box is background 0 on both lattices (cells with an inside vertex)
     Paper,  ///< BCC closed by one extra layer of zero secondary samples; Cartesian left open
 };
+/// Every convention, in the order above; their names are "open", "closed", "paper".
+const std::vector<BoundaryConvention>& allConventions();
 const char* conventionName(BoundaryConvention c);
 bool parseConvention(const std::string& name, BoundaryConvention& out);
 /// The boundary rule each lattice uses under a convention.
