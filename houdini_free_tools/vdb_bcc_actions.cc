@@ -790,11 +790,19 @@ std::vector<std::string> conventionNames()
 
 const std::vector<std::string> kLattices = {"cartesian", "bcc", "both"};
 
+/// "a | b | c", the help of an option that takes @a names.
+std::string alternatives(const std::vector<std::string>& names)
+{
+    std::string out;
+    for (const std::string& n : names) out += (out.empty() ? "" : " | ") + n;
+    return out;
+}
+
 } // namespace
 
 OptionSpec filterSpec(const std::string& help)
 {
-    return choiceOption("filter", help + ": " + resampleFilterNames() + " (kaiser)", filterNames());
+    return choiceOption("filter", help + ": " + alternatives(filterNames()) + " (kaiser)", filterNames());
 }
 
 const std::vector<ActionSpec>& actionSpecs()
@@ -817,14 +825,14 @@ const std::vector<ActionSpec>& actionSpecs()
         {"ml", "Marschner–Lobb on [-1,1]^3 (paper Section 9)",
             {integerOption("dim", "samples per axis: Cartesian n, or BCC m primary and m secondary (40 / 28)"),
                 integerOption("bccdim", "with lattice=both: BCC samples per axis (28)"),
-                choiceOption("lattice", "cartesian | bcc | both (both)", kLattices),
+                choiceOption("lattice", alternatives(kLattices) + " (both)", kLattices),
                 choiceOption("bits", "8 to quantise round(255·ρ) (32)", {"8", "32"})},
             false},
         {"sphere", "narrow-band level-set sphere centred at the origin",
             {numberOption("radius", "world units (20)"),
                 numberOption("voxel", "Cartesian voxel size h; BCC gets T = √2·h (1)"),
                 numberOption("halfwidth", "band half-width in Cartesian voxels (3)"),
-                choiceOption("lattice", "cartesian | bcc | both (both)", kLattices)},
+                choiceOption("lattice", alternatives(kLattices) + " (both)", kLattices)},
             false},
         {"tobcc", "resample the current Cartesian grid to BCC (T = √2·h)",
             {filterSpec("reconstruction filter")}, false},
@@ -832,22 +840,21 @@ const std::vector<ActionSpec>& actionSpecs()
             {filterSpec("reconstruction filter")}, false},
         {"info", "print dimensions, lattice, spacing, value range, active counts, memory", {}, false},
         {"mesh", "extract an isosurface of the current volume",
-            {choiceOption("method", "mt | mo | mo3b | moavg | mmo | mmh | mc (mmh for BCC, mc for Cartesian)",
-                 methodNames()),
+            {choiceOption("method", alternatives(methodNames()) + " (mmh for BCC, mc for Cartesian)", methodNames()),
                 numberOption("iso", "isovalue (default: 0 for a level set, 0.5 for a fog volume; others need it)"),
-                choiceOption("boundary", "active | allactive | primary (active)", boundaryNames()),
+                choiceOption("boundary", alternatives(boundaryNames()) + " (active)", boundaryNames()),
                 integerOption("threads", "worker threads, 0 = all (0)")},
             false},
         {"theory", "Section 8's triangles-per-cell model from our case tables, beside the paper's", {}, false},
         {"sweep", "Tables 2–4 of the current volume over 255 isovalues, with CSV and plots",
             {{"out", "output folder (results)", {}, {}},
-                choiceOption("boundary", "open | closed | paper | all (all)", conventionNames()),
+                choiceOption("boundary", alternatives(conventionNames()) + " (all)", conventionNames()),
                 filterSpec("resampling filter if the volume has no BCC samples yet")},
             false},
         {"paper", "the paper's experiment on Marschner–Lobb, a sphere and every real volume found",
             {{"out", "output folder (results)", {}, {}},
                 {"data", "the one folder of .raw volumes (default: $BCCVDB_DATA, data/, ../shared/data)", {}, {}},
-                choiceOption("boundary", "open | closed | paper | all (all)", conventionNames())},
+                choiceOption("boundary", alternatives(conventionNames()) + " (all)", conventionNames())},
             false},
         {"compare", "mesh the current volume with OpenVDB's volumeToMesh and with BCC methods, side by side",
             compareOptions(), false},

@@ -183,3 +183,23 @@ TEST(ToolConversion, DoubleGridsStayDoubleThroughReadResampleAndWrite)
         EXPECT_EQ(g->transform(), again.at(name)->transform()) << name;
     }
 }
+
+TEST(ToolConversion, FloatGridsSavedAsHalfAreWrittenBackAsHalf)
+{
+    TempDir dir("half");
+    auto g = openvdb::FloatGrid::create(0.0f);
+    g->setName("half");
+    g->setSaveFloatAsHalf(true);
+    for (auto c = openvdb::CoordBBox(openvdb::Coord(-5), openvdb::Coord(5)).begin(); c; ++c) {
+        g->tree().setValue(*c, float((*c).asVec3d().length()) / 3.0f);
+    }
+    openvdb::io::File(dir.file("in.vdb")).write({g});
+    const ToolRun r = runToolWords(dir, "-read in.vdb -write out.vdb");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    const auto a = gridsOf(dir.file("in.vdb")), b = gridsOf(dir.file("out.vdb"));
+    ASSERT_TRUE(b.count("half"));
+    EXPECT_TRUE(a.at("half")->saveFloatAsHalf());
+    EXPECT_TRUE(b.at("half")->saveFloatAsHalf());
+    // The values as read: the half-precision ones, the same from both files.
+    EXPECT_TRUE(sameVoxels(*a.at("half"), *b.at("half")));
+}
