@@ -2,7 +2,8 @@
 // tetrahedral decomposition (never typed in), and Section 8's triangles-per-cell model computed
 // from the generated tables.
 //
-// How a grouped cell's table is made (DESIGN.md, paper Sections 5-7), for every sign case:
+// How a grouped cell's table is made (docs/cell-geometry.md, paper Sections 5-7), for every
+// sign case:
 //  1. Marching Tetrahedra on the cell's tetrahedra. Its surface has points on the cell's edges
 //     and on interior edges (octahedra: the spine, or the centre's edges for the averaged
 //     variants; hexahedra: the spine and the six face diagonals).
@@ -52,7 +53,8 @@ Sample primaryAt(const Coord& c) { return Sample(Lattice::Primary, c); }
 Sample secondaryAt(const Coord& c) { return Sample(Lattice::Secondary, c); }
 const char kAxisName[] = "xyz";
 
-/// The four secondary samples around the primary edge p — p+e_a (DESIGN.md), in ring order.
+/// The four secondary samples around the primary edge p — p+e_a, in ring order
+/// (docs/cell-geometry.md).
 std::array<Coord, 4> ringAround(int a)
 {
     const Coord eb = unitCoord((a + 1) % 3), ec = unitCoord((a + 2) % 3);

@@ -381,8 +381,8 @@ void accumulateBccPointwise(AccessorT& primary, AccessorT& secondary, ResampleFi
                 // g = x − c − ½; a is the axis of largest |g| (the pyramid on the face
                 // g_a = ±½ with apex s), b the next (the edge of that face); the tetrahedron is
                 // {s, s + σ_a e_a, P0, P0 + e_c} with P0 the face corner on the b side at
-                // g_c = −½. Barycentric weights: see DESIGN.md's tetrahedra; derived by solving
-                // g = λ1 σ_a e_a + λ2 (P0 − s) + λ3 (P0 + e_c − s).
+                // g_c = −½. Barycentric weights: see docs/cell-geometry.md's tetrahedra;
+                // derived by solving g = λ1 σ_a e_a + λ2 (P0 − s) + λ3 (P0 + e_c − s).
                 const Coord c = ns;
                 const Vec3d g = x - c.asVec3d() - Vec3d(0.5);
                 const Vec3d ag(std::abs(g.x()), std::abs(g.y()), std::abs(g.z()));

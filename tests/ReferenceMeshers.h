@@ -3,8 +3,8 @@
 // of anchors, values read one at a time with getValue, points welded through a std::map keyed
 // by the two samples of their edge. Slow on purpose, and small enough to check by eye.
 //
-// - referenceMarchingTetrahedra: straight from DESIGN.md's definition of the tetrahedra, no
-//   case tables; each tetrahedron is handled by direct reasoning (1 vs 3, 2 vs 2) and oriented
+// - referenceMarchingTetrahedra: straight from docs/cell-geometry.md's definition of the
+//   tetrahedra, no case tables; each tetrahedron is handled by direct reasoning (1 vs 3, 2 vs 2) and oriented
 //   by a geometric test on its real vertex positions.
 // All of them wind faces as PolygonMesh.h says (volumeToMesh's convention): (b - a) × (c - a)
 // points towards the *below* side, so a closed surface around a region below the isovalue has a
@@ -135,8 +135,8 @@ inline double det3(const openvdb::Vec3d& a, const openvdb::Vec3d& b, const openv
 } // namespace detail
 
 /// @brief Call @a op(const std::array<Sample,4>&) for every Delaunay tetrahedron anchored in
-/// @a anchors, straight from DESIGN.md: per primary anchor p, per axis a (b, c the next two axes
-/// cyclically), the tetrahedra {p, p+e_a, q_m, q_{m+1 mod 4}} with secondary
+/// @a anchors, straight from docs/cell-geometry.md: per primary anchor p, per axis a (b, c the
+/// next two axes cyclically), the tetrahedra {p, p+e_a, q_m, q_{m+1 mod 4}} with secondary
 /// q0 = p, q1 = p-e_b, q2 = p-e_b-e_c, q3 = p-e_c.
 template <typename OpT>
 void forEachReferenceTetrahedron(const openvdb::CoordBBox& anchors, OpT&& op)

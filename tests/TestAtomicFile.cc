@@ -31,10 +31,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 /// Lowers the process's file size limit, so that writes past it fail with EFBIG as on a full
 /// disk; SIGXFSZ is ignored meanwhile so that the failure is an error, not a signal.
 struct FileSizeLimit {

@@ -42,10 +42,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 /// A temporary folder that also sees AtomicFile's hidden temporaries.
 struct KillDir : testutil::TempDir {
     KillDir() : testutil::TempDir("kill") {}

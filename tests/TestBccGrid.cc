@@ -10,9 +10,6 @@ using openvdb::Coord;
 using openvdb::Vec3d;
 
 namespace {
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
 } // namespace
 
 TEST(BccGrid, SamplePositionsFollowTheLatticeDefinition)

@@ -37,10 +37,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 /// A real file as the tool writes it: a BCC volume, a Cartesian level set, file metadata.
 std::string writeRealVdb(const std::string& path)
 {

@@ -16,10 +16,6 @@ using openvdb::CoordBBox;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 const Method kBccMethods[] = {
     Method::MT, Method::MO, Method::MO3B, Method::MOAVG, Method::MMO, Method::MMH};
 

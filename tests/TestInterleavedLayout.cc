@@ -16,10 +16,6 @@ using openvdb::Vec3d;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 std::vector<float> ramp(size_t n)
 {
     std::vector<float> v(n);

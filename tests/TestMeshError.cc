@@ -19,10 +19,6 @@ using openvdb::Vec3s;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 /// f(p) = x + 2y − 2z: |∇f| = 3, and on lattices of spacing ½ every sample value is exact in
 /// float, so central differences are exact too.
 double linearField(const Vec3d& p) { return p.x() + 2.0 * p.y() - 2.0 * p.z(); }

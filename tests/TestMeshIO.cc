@@ -23,10 +23,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 using namespace bccvdb::testutil;
 
 /// Points whose decimal forms are awkward (0.1, 1/3, tiny, huge, negative zero), triangles and

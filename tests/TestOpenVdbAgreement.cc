@@ -18,10 +18,6 @@
 using namespace bccvdb;
 
 namespace {
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 PolygonMesh volumeToMesh(const openvdb::FloatGrid& g, double iso)
 {
     PolygonMesh m;

@@ -24,10 +24,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 void writeBytes(const std::string& path, const std::vector<unsigned char>& bytes)
 {
     std::ofstream os(path, std::ios::binary);

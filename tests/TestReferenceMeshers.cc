@@ -24,10 +24,6 @@ using openvdb::Vec3d;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 using Tet = std::array<Sample, 4>;
 
 std::array<SampleKey, 4> sortedKeys(const Tet& t)

@@ -17,10 +17,6 @@ using openvdb::CoordBBox;
 using openvdb::Vec3d;
 
 namespace {
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 constexpr double kPi = 3.14159265358979323846;
 const double kSqrt2 = std::sqrt(2.0);
 
@@ -566,8 +562,8 @@ TEST(ResampleSparse, BccNarrowBandGivesACartesianNarrowBand)
 TEST(ResampleLinear, BccToCartesianInterpolatesOnTheContainingDelaunayTetrahedron)
 {
     // Random values on a BCC block; each output voxel must equal barycentric interpolation on
-    // the tetrahedron of DESIGN.md ({p, p+e_a, q_m, q_m+1}) that contains it, found by brute
-    // force over all tetrahedra near the point.
+    // the tetrahedron of docs/cell-geometry.md ({p, p+e_a, q_m, q_m+1}) that contains it, found
+    // by brute force over all tetrahedra near the point.
     std::mt19937 rng(5);
     std::uniform_real_distribution<double> u(-1.0, 1.0);
     const BccBox box{CoordBBox(Coord(-2), Coord(12)), CoordBBox(Coord(-3), Coord(12))};

@@ -39,10 +39,6 @@ using openvdb::Vec3d;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 constexpr std::uint64_t kKiB = 1024, kMiB = kKiB * 1024, kGiB = kMiB * 1024;
 constexpr std::uint64_t kMax = std::numeric_limits<std::uint64_t>::max();
 

@@ -14,10 +14,6 @@ using openvdb::CoordBBox;
 using openvdb::Vec3d;
 
 namespace {
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 constexpr double kPi = 3.14159265358979323846;
 
 /// The formula written out again, independently of the library's.

@@ -18,10 +18,6 @@ using namespace bccvdb::testutil;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 /// Every grid of a .vdb file of value type GridT, by name.
 template <typename GridT = openvdb::FloatGrid>
 std::map<std::string, typename GridT::Ptr> gridsOf(const std::string& path)

@@ -23,10 +23,6 @@ using openvdb::Vec3d;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 // Bytes before the file metadata in a file of format version 224: magic (8), file version (4),
 // library version (8), has-grid-offsets flag (1), UUID text (36).
 constexpr size_t kHeaderBytes = 57;

@@ -22,10 +22,6 @@ namespace fs = std::filesystem;
 
 namespace {
 
-struct VdbInit {
-    VdbInit() { openvdb::initialize(); }
-} sInit;
-
 using namespace bccvdb::testutil;
 
 /// A sparse BCC volume spread over several leaves, with distinct values.

@@ -18,8 +18,8 @@ enum class ResampleFilter : std::uint8_t {
     /// either lattice).
     Nearest,
     /// Cartesian input: trilinear interpolation. BCC input: linear (barycentric) interpolation
-    /// on the BCC Delaunay tetrahedron containing the point (DESIGN.md: one primary edge plus
-    /// the perpendicular secondary edge), the BCC counterpart of trilinear.
+    /// on the BCC Delaunay tetrahedron containing the point (docs/cell-geometry.md: one primary
+    /// edge plus the perpendicular secondary edge), the BCC counterpart of trilinear.
     Linear,
     /// Kaiser-windowed sinc, separable: `h(x,y,z) = k(x)·k(y)·k(z)` with
     /// `k(d) = sinc(d)·I0(α√(1 − (d/τ)²))/I0(α)` for `|d| < τ`, 0 elsewhere, where
