@@ -448,8 +448,8 @@ void printTable(const std::string& title, const std::vector<Row>& rows, const Se
     std::fflush(stdout);
 }
 
-/// The promises one table's rows carry (workload @a tag: "W1", "W2" or "r1200"); speed-ups
-/// only where the 1-thread times were taken.
+/// The promises one table's rows carry (workload @a tag: "W1", "W2" or "r1200"): time for every
+/// method; with @a timeOnly (the scaling rows) nothing else, else peak heap and speed-up too.
 void addTargets(const std::string& tag, const std::vector<Row>& rows, bool timeOnly)
 {
     const Row* ref = nullptr;
@@ -461,7 +461,7 @@ void addTargets(const std::string& tag, const std::vector<Row>& rows, bool timeO
     for (const Row& r : rows) {
         if (!r.ours) continue;
         const MethodTargets t = targetsFor(r.label);
-        if (t.time > 0 && (!timeOnly || r.label == "mmh")) {
+        if (t.time > 0) {
             std::snprintf(name, sizeof name, "%s %s time<=%.2fx volumeToMesh", tag.c_str(), r.label.c_str(), t.time);
             gTargets.push_back({name, median(r.t2) / median(ref->t2), t.time});
         }
