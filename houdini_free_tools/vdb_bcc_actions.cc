@@ -14,6 +14,7 @@
 #include <bccvdb/Sweep.h>
 #include <bccvdb/Synthetic.h>
 #include <bccvdb/VdbIO.h>
+#include <bccvdb/Vocabulary.h>
 
 #include <openvdb/tools/Count.h>
 
@@ -93,17 +94,14 @@ bool allIntegers(const openvdb::FloatGrid& grid)
     return true;
 }
 
+// The option values were checked against the library's names when the command line was parsed
+// (actionSpecs); these turn them into values.
+
 Method methodOption(const Action& a, Method fallback)
 {
-    if (!a.has("method")) return fallback;
-    Method m;
-    if (!parseMethod(a.get("method"), m)) {
-        std::vector<std::string> names;
-        for (Method x : allMethods()) names.push_back(methodName(x));
-        const std::string guess = closestMatch(a.get("method"), names);
-        throw UsageError("-" + a.name + ": unknown method '" + a.get("method") + "'" +
-                         (guess.empty() ? "" : "; did you mean '" + guess + "'?") +
-                         " (mt, mo, mo3b, moavg, mmo, mmh, mc)");
+    Method m = fallback;
+    if (a.has("method") && !parseMethod(a.get("method"), m)) {
+        throw UsageError("-" + a.name + ": method=" + a.get("method") + " is not a method");
     }
     return m;
 }
@@ -112,14 +110,11 @@ Method methodOption(const Action& a, Method fallback)
 
 ResampleFilter filterOption(const Action& a)
 {
-    const std::string f = a.get("filter", "kaiser");
-    ResampleFilter out;
-    if (parseResampleFilter(f, out)) return out;
-    std::vector<std::string> names;
-    for (ResampleFilter x : allResampleFilters()) names.push_back(resampleFilterName(x));
-    const std::string guess = closestMatch(f, names);
-    throw UsageError("-" + a.name + ": filter=" + f + " is unknown" +
-                     (guess.empty() ? "" : "; did you mean '" + guess + "'?") + " (" + resampleFilterNames() + ")");
+    ResampleFilter f = ResampleFilter::Kaiser;
+    if (a.has("filter") && !parseResampleFilter(a.get("filter"), f)) {
+        throw UsageError("-" + a.name + ": filter=" + a.get("filter") + " is not a filter");
+    }
+    return f;
 }
 
 namespace {
@@ -759,31 +754,13 @@ ToolVolume& ToolState::current(const std::string& action)
 
 namespace {
 
-std::vector<std::string> methodNames()
-{
-    std::vector<std::string> out;
-    for (Method m : allMethods()) out.push_back(methodName(m));
-    return out;
-}
-
-std::vector<std::string> filterNames()
-{
-    std::vector<std::string> out;
-    for (ResampleFilter f : allResampleFilters()) out.push_back(resampleFilterName(f));
-    return out;
-}
-
-std::vector<std::string> boundaryNames()
-{
-    std::vector<std::string> out;
-    for (Boundary b : allBoundaries()) out.push_back(boundaryName(b));
-    return out;
-}
-
+std::vector<std::string> methodNames() { return namesOf(allMethods(), methodName); }
+std::vector<std::string> filterNames() { return namesOf(allResampleFilters(), resampleFilterName); }
+std::vector<std::string> boundaryNames() { return namesOf(allBoundaries(), boundaryName); }
+/// The conventions, and "all" of them.
 std::vector<std::string> conventionNames()
 {
-    std::vector<std::string> out;
-    for (BoundaryConvention c : allConventions()) out.push_back(conventionName(c));
+    std::vector<std::string> out = namesOf(allConventions(), conventionName);
     out.push_back("all");
     return out;
 }

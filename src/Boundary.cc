@@ -1,6 +1,8 @@
 // Boundary.cc: the names of the boundary rules (Extract.h), the one table every caller parses.
 #include <bccvdb/Extract.h>
 
+#include <bccvdb/Vocabulary.h>
+
 namespace bccvdb {
 
 const std::vector<Boundary>& allBoundaries()
@@ -21,13 +23,7 @@ const char* boundaryName(Boundary b)
 
 bool parseBoundary(const std::string& name, Boundary& out)
 {
-    for (Boundary b : allBoundaries()) {
-        if (name == boundaryName(b)) {
-            out = b;
-            return true;
-        }
-    }
-    return false;
+    return parseName(allBoundaries(), boundaryName, name, out);
 }
 
 } // namespace bccvdb

@@ -1,6 +1,8 @@
 // Method.cc: names of the isosurfacing methods.
 #include <bccvdb/Method.h>
 
+#include <bccvdb/Vocabulary.h>
+
 namespace bccvdb {
 
 const std::vector<Method>& allMethods()
@@ -26,13 +28,7 @@ const char* methodName(Method m)
 
 bool parseMethod(const std::string& name, Method& out)
 {
-    for (Method m : allMethods()) {
-        if (name == methodName(m)) {
-            out = m;
-            return true;
-        }
-    }
-    return false;
+    return parseName(allMethods(), methodName, name, out);
 }
 
 } // namespace bccvdb

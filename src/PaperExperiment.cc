@@ -1,6 +1,7 @@
 // PaperExperiment.cc: Tables 1–4 of the paper from one-pass isovalue sweeps.
 #include <bccvdb/AtomicFile.h>
 #include <bccvdb/PaperExperiment.h>
+#include <bccvdb/Vocabulary.h>
 
 #include <chrono>
 #include <cmath>
@@ -31,13 +32,7 @@ const std::vector<BoundaryConvention>& allConventions()
 
 bool parseConvention(const std::string& name, BoundaryConvention& out)
 {
-    for (auto c : allConventions()) {
-        if (name == conventionName(c)) {
-            out = c;
-            return true;
-        }
-    }
-    return false;
+    return parseName(allConventions(), conventionName, name, out);
 }
 
 Boundary bccBoundary(BoundaryConvention c)

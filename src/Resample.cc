@@ -6,6 +6,7 @@
 
 #include <bccvdb/MemoryBudget.h>
 #include <bccvdb/TreeMemory.h>
+#include <bccvdb/Vocabulary.h>
 
 #include <openvdb/tree/LeafManager.h>
 #include <openvdb/tree/ValueAccessor.h>
@@ -734,19 +735,13 @@ const char* resampleFilterName(ResampleFilter f)
 
 bool parseResampleFilter(const std::string& name, ResampleFilter& out)
 {
-    for (ResampleFilter f : allResampleFilters()) {
-        if (name == resampleFilterName(f)) {
-            out = f;
-            return true;
-        }
-    }
-    return false;
+    return parseName(allResampleFilters(), resampleFilterName, name, out);
 }
 
 std::string resampleFilterNames()
 {
     std::string out;
-    for (ResampleFilter f : allResampleFilters()) out += (out.empty() ? "" : ", ") + std::string(resampleFilterName(f));
+    for (const std::string& n : namesOf(allResampleFilters(), resampleFilterName)) out += (out.empty() ? "" : ", ") + n;
     return out;
 }
 
