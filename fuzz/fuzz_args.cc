@@ -138,15 +138,18 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size)
             [](const std::string& x) { return x.find("did you mean") != std::string::npos; });
         const size_t at = m.find("did you mean '");
         if (at != std::string::npos && !quoted) {
-            // A suggested action or option exists.
+            // A suggested action, option or option value exists.
             std::string s = m.substr(at + 14);
             s = s.substr(0, s.find('\''));
             bool known = false;
             for (const ActionSpec& sp : specs) {
                 known |= "-" + sp.name == s;
-                for (const auto& o : sp.options) known |= o.key == s;
+                for (const auto& o : sp.options) {
+                    known |= o.key == s;
+                    known |= std::find(o.choices.begin(), o.choices.end(), s) != o.choices.end();
+                }
             }
-            FUZZ_CHECK(known, "suggestion '%s' is neither an action nor an option", s.c_str());
+            FUZZ_CHECK(known, "suggestion '%s' is no action, option or value", s.c_str());
         }
         return 0;
     }
