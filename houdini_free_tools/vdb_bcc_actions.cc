@@ -169,6 +169,40 @@ void setCartesian(ToolVolume& v, const openvdb::GridBase::Ptr& grid)
     v.cartesianStored = v.cartesian == grid ? nullptr : grid;
 }
 
+} // namespace
+
+void resampleVolumeToBcc(ToolVolume& v, ResampleOptions options)
+{
+    options.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
+    // A double grid is resampled in double and stays double; int grids resample as float.
+    v.bccDouble.reset();
+    if (auto d = openvdb::gridPtrCast<openvdb::DoubleGrid>(v.cartesianStored)) {
+        v.bccDouble = resampleToBcc(*d, options);
+        v.bccDouble->setName(v.name);
+        v.bcc = toFloatBcc(*v.bccDouble);
+    } else {
+        v.bcc = resampleToBcc(*v.cartesian, options);
+        v.bcc->setName(v.name);
+    }
+    v.bccSource = std::string(resampleFilterName(options.filter)) + " resampling";
+}
+
+void resampleVolumeToCartesian(ToolVolume& v, ResampleOptions options)
+{
+    options.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
+    if (v.bccDouble) {
+        auto d = resampleToCartesian(*v.bccDouble, options);
+        d->setName(v.name);
+        setCartesian(v, d);
+    } else {
+        v.cartesian = resampleToCartesian(*v.bcc, options);
+        v.cartesian->setName(v.name);
+        v.cartesianStored = nullptr;
+    }
+}
+
+namespace {
+
 void actionRead(const Action& a, ToolState& state)
 {
     if (a.files.size() != 1) throw UsageError("-read takes exactly one file");
@@ -371,18 +405,7 @@ void actionToBcc(const Action& a, ToolState& state)
     const auto t0 = std::chrono::steady_clock::now();
     ResampleOptions opt;
     opt.filter = filterOption(a);
-    opt.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
-    // A double grid is resampled in double and stays double; int grids resample as float.
-    v.bccDouble.reset();
-    if (auto d = openvdb::gridPtrCast<openvdb::DoubleGrid>(v.cartesianStored)) {
-        v.bccDouble = resampleToBcc(*d, opt);
-        v.bccDouble->setName(v.name);
-        v.bcc = toFloatBcc(*v.bccDouble);
-    } else {
-        v.bcc = resampleToBcc(*v.cartesian, opt);
-        v.bcc->setName(v.name);
-    }
-    v.bccSource = std::string(resampleFilterName(opt.filter)) + " resampling";
+    resampleVolumeToBcc(v, opt);
     progress.done();
     std::cout << "tobcc " << v.name << ": " << dimsText(v.cartesian->evalActiveVoxelBoundingBox())
               << " -> " << bccDimsText(*v.bcc) << " (" << v.bccSource << ", " << std::fixed
@@ -396,16 +419,7 @@ void actionToCart(const Action& a, ToolState& state)
     const auto t0 = std::chrono::steady_clock::now();
     ResampleOptions opt;
     opt.filter = filterOption(a);
-    opt.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
-    if (v.bccDouble) {
-        auto d = resampleToCartesian(*v.bccDouble, opt);
-        d->setName(v.name);
-        setCartesian(v, d);
-    } else {
-        v.cartesian = resampleToCartesian(*v.bcc, opt);
-        v.cartesian->setName(v.name);
-        v.cartesianStored = nullptr;
-    }
+    resampleVolumeToCartesian(v, opt);
     std::cout << "tocart " << v.name << ": " << bccDimsText(*v.bcc) << " -> "
               << dimsText(v.cartesian->evalActiveVoxelBoundingBox()) << " (" << std::fixed
               << std::setprecision(2) << seconds(t0) << " s)\n";
@@ -554,10 +568,7 @@ ExperimentVolume toExperiment(ToolVolume& v, ResampleFilter filter)
     if (!v.bcc) {
         ResampleOptions opt;
         opt.filter = filter;
-        opt.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
-        v.bcc = resampleToBcc(*v.cartesian, opt);
-        v.bcc->setName(v.name);
-        v.bccSource = std::string(resampleFilterName(filter)) + " resampling";
+        resampleVolumeToBcc(v, opt);
     }
     e.cartesian = v.cartesian;
     e.bcc = *v.bcc;

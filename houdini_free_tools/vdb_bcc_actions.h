@@ -43,6 +43,12 @@ const std::vector<ActionSpec>& actionSpecs();
 std::vector<std::string> defaultArguments();
 void runAction(const Action& action, ToolState& state);
 
+/// @brief Resample @a v's Cartesian grid to BCC (or its BCC samples to Cartesian) in the stored
+/// grid's precision (a double grid gives a double pair, and the other way round), with the
+/// volume's integer rounding; the new lattice replaces the old one.
+void resampleVolumeToBcc(ToolVolume& v, ResampleOptions options);
+void resampleVolumeToCartesian(ToolVolume& v, ResampleOptions options);
+
 /// The filter= option of @a action (kaiser by default), or a UsageError with "did you mean".
 ResampleFilter filterOption(const Action& action);
 

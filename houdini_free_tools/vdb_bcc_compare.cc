@@ -264,18 +264,14 @@ void actionCompare(const Action& a, ToolState& state)
     ResampleOptions ropt;
     ropt.filter = filterOption(a);
     const std::string filter = resampleFilterName(ropt.filter);
-    ropt.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
     if (!v.bcc) {
         const auto t0 = Clock::now();
-        v.bcc = resampleToBcc(*v.cartesian, ropt);
-        v.bcc->setName(v.name);
-        v.bccSource = filter + " resampling";
+        resampleVolumeToBcc(v, ropt);
         std::cout << "compare " << v.name << ": resampled to BCC (" << filter << ") in " << std::fixed
                   << std::setprecision(2) << secondsSince(t0) << " s\n";
     } else if (!v.cartesian) {
         const auto t0 = Clock::now();
-        v.cartesian = resampleToCartesian(*v.bcc, ropt);
-        v.cartesian->setName(v.name);
+        resampleVolumeToCartesian(v, ropt);
         std::cout << "compare " << v.name << ": resampled to Cartesian (" << filter << ") in " << std::fixed
                   << std::setprecision(2) << secondsSince(t0) << " s\n";
     }

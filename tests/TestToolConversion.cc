@@ -168,6 +168,10 @@ TEST(ToolConversion, DoubleGridsStayDoubleThroughReadResampleAndWrite)
         EXPECT_EQ(r.exitCode, 0) << m << ": " << r.err;
         EXPECT_CONTAINS(r.out, "iso=0.5:");
     }
+    // -sweep resamples the missing lattice in the volume's precision too.
+    r = runToolWords(dir, "-read in.vdb -sweep out=sweep boundary=open -write swept.vdb");
+    ASSERT_EQ(r.exitCode, 0) << r.err;
+    EXPECT_EQ(gridsOf<openvdb::DoubleGrid>(dir.file("swept.vdb")).size(), 3u);
     // And back again, bit for bit, grid by grid.
     r = runToolWords(dir, "-read bcc.vdb -write again.vdb");
     ASSERT_EQ(r.exitCode, 0) << r.err;
