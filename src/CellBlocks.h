@@ -129,6 +129,29 @@ inline void adviseHugePages(const void* p, size_t bytes)
 #endif
 }
 
+/// An array that is written in full before it is read: no zero-filling (each thread first
+/// touches what it writes), huge pages.
+template<typename T>
+class Buffer
+{
+public:
+    void allocate(size_t n)
+    {
+        mData.reset(new T[n]);
+        mSize = n;
+        adviseHugePages(mData.get(), n * sizeof(T));
+    }
+    T* data() { return mData.get(); }
+    const T* data() const { return mData.get(); }
+    T& operator[](size_t i) { return mData[i]; }
+    const T& operator[](size_t i) const { return mData[i]; }
+    size_t size() const { return mSize; }
+
+private:
+    std::unique_ptr<T[]> mData;
+    size_t mSize = 0;
+};
+
 /// Resize a vector that is about to be overwritten in full, with huge pages.
 template<typename T>
 inline void resizeForWriting(std::vector<T>& v, size_t n)
@@ -352,7 +375,7 @@ struct BlockScan {
     // Per lattice, per leaf (sorted by block key): values, value range, bits.
     std::vector<const ValueT*> leafValues[2];
     std::vector<ValueRange> leafRanges[2];
-    std::vector<LeafBits> leafBits[2];
+    Buffer<LeafBits> leafBits[2]; ///< written in full by the summaries, in parallel
 
     std::vector<BlockKey> keys;                        ///< sorted candidate blocks
     std::vector<std::array<std::int32_t, 27>> nb;      ///< candidate neighbours
@@ -481,7 +504,7 @@ private:
         tbb::parallel_sort(order.begin(), order.end());
         leafValues[l].resize(n);
         leafRanges[l].resize(n);
-        resizeForWriting(leafBits[l], n);
+        leafBits[l].allocate(n);
         leafKeys.resize(n);
         std::vector<int> bad(n, -1); // by position in getNodes order
         tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 64), [&](const tbb::blocked_range<size_t>& r) {

@@ -177,28 +177,6 @@ std::vector<FastCell> prepareFastCells(const MethodCells& mc)
     return out;
 }
 
-/// An array that is written in full before it is read: no zero-filling, huge pages.
-template<typename T>
-class Buffer
-{
-public:
-    void allocate(size_t n)
-    {
-        mData.reset(new T[n]);
-        mSize = n;
-        adviseHugePages(mData.get(), n * sizeof(T));
-    }
-    T* data() { return mData.get(); }
-    const T* data() const { return mData.get(); }
-    T& operator[](size_t i) { return mData[i]; }
-    const T& operator[](size_t i) const { return mData[i]; }
-    size_t size() const { return mSize; }
-
-private:
-    std::unique_ptr<T[]> mData;
-    size_t mSize = 0;
-};
-
 /// Storage for the owned edge ids of many blocks, per thread, in chunks that never move.
 class IdPool
 {
