@@ -37,8 +37,6 @@ namespace tool {
 
 namespace {
 
-const char* kLatticeHelp = "cartesian | bcc | both";
-
 double seconds(std::chrono::steady_clock::time_point t0)
 {
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
@@ -190,15 +188,11 @@ void resampleVolumeToBcc(ToolVolume& v, ResampleOptions options)
 void resampleVolumeToCartesian(ToolVolume& v, ResampleOptions options)
 {
     options.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
-    if (v.bccDouble) {
-        auto d = resampleToCartesian(*v.bccDouble, options);
-        d->setName(v.name);
-        setCartesian(v, d);
-    } else {
-        v.cartesian = resampleToCartesian(*v.bcc, options);
-        v.cartesian->setName(v.name);
-        v.cartesianStored = nullptr;
-    }
+    const openvdb::GridBase::Ptr grid = v.bccDouble
+        ? openvdb::GridBase::Ptr(resampleToCartesian(*v.bccDouble, options))
+        : openvdb::GridBase::Ptr(resampleToCartesian(*v.bcc, options));
+    grid->setName(v.name);
+    setCartesian(v, grid);
 }
 
 namespace {
@@ -299,9 +293,6 @@ void actionWrite(const Action& a, ToolState& state)
     if (state.volumes.empty()) throw UsageError("-write " + path + ": there is no volume yet");
     if (ext == ".vdb") {
         const std::string lattice = a.get("lattice", "both");
-        if (lattice != "both" && lattice != "bcc" && lattice != "cartesian") {
-            throw UsageError("-write: lattice=" + lattice + " is not " + kLatticeHelp);
-        }
         // Every grid in its own value type: double BCC pairs as double, Cartesian grids as read.
         VdbOutput out;
         for (const ToolVolume& v : state.volumes) {
@@ -365,7 +356,6 @@ void actionMarschnerLobb(const Action& a, ToolState& state)
         v.bcc->setName("mlobb");
         v.bccSource = "sampled independently";
     }
-    if (!v.cartesian && !v.bcc) throw UsageError(std::string("-ml: lattice must be ") + kLatticeHelp);
     state.volumes.push_back(std::move(v));
 }
 
@@ -392,7 +382,6 @@ void actionSphere(const Action& a, ToolState& state)
         v.bcc->setName("sphere");
         v.bccSource = "sampled independently";
     }
-    if (!v.cartesian && !v.bcc) throw UsageError(std::string("-sphere: lattice must be ") + kLatticeHelp);
     state.volumes.push_back(std::move(v));
 }
 

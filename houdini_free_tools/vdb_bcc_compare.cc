@@ -251,14 +251,9 @@ void actionCompare(const Action& a, ToolState& state)
     const int threads = a.getInt("threads", 2);
     if (reps < 1) throw UsageError("-compare: reps must be at least 1");
     if (threads < 1) throw UsageError("-compare: threads must be at least 1");
+    // normals= and surface= were checked against their choices when the line was parsed.
     const std::string normalsKind = a.get("normals", "gradient");
-    if (normalsKind != "face" && normalsKind != "mesh" && normalsKind != "gradient") {
-        throw UsageError("-compare: normals=" + normalsKind + " is not face, mesh or gradient");
-    }
     const std::string surfaceMode = a.get("surface", "auto");
-    if (surfaceMode != "auto" && surfaceMode != "none") {
-        throw UsageError("-compare: surface=" + surfaceMode + " is not auto or none");
-    }
 
     // Both lattices: resample the missing one.
     ResampleOptions ropt;

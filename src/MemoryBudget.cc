@@ -23,7 +23,6 @@ namespace {
 
 using U64 = std::uint64_t;
 constexpr U64 kMax = kUnboundedBytes;
-U64 satMul(U64 a, U64 b) { return saturatingMul(a, b); }
 
 std::atomic<U64> sMaxMemory{0};
 
@@ -69,7 +68,7 @@ U64 memAvailableFromProc()
 {
     U64 kb = 0;
     if (!numberAfter(readStart("/proc/meminfo"), "MemAvailable:", kb)) return kMax;
-    return satMul(kb, 1024);
+    return saturatingMul(kb, 1024);
 }
 
 /// Headroom of a cgroup directory: limit − usage, or kMax when it has no limit.
@@ -131,7 +130,7 @@ U64 addressSpaceAvailable()
     if (::getrlimit(RLIMIT_AS, &r) != 0 || r.rlim_cur == RLIM_INFINITY) return kMax;
     U64 pages = 0;
     if (!numberAfter(readStart("/proc/self/statm", 64), "", pages)) return kMax;
-    const U64 used = satMul(pages, pageSize());
+    const U64 used = saturatingMul(pages, pageSize());
     return U64(r.rlim_cur) > used ? U64(r.rlim_cur) - used : 0;
 }
 
@@ -142,7 +141,7 @@ std::uint64_t availableMemoryBytes()
     U64 best = memAvailableFromProc();
     if (best == kMax) {
         const long pages = ::sysconf(_SC_AVPHYS_PAGES);
-        if (pages > 0) best = satMul(U64(pages), pageSize());
+        if (pages > 0) best = saturatingMul(U64(pages), pageSize());
     }
     best = std::min(best, cgroupAvailable());
     best = std::min(best, addressSpaceAvailable());
@@ -156,7 +155,7 @@ std::uint64_t currentMemoryUsageBytes()
     const size_t space = statm.find(' ');
     U64 resident = 0;
     if (space == std::string::npos || !numberAfter(statm.substr(space), "", resident)) return 0;
-    return satMul(resident, pageSize());
+    return saturatingMul(resident, pageSize());
 }
 
 void setMaxMemory(std::uint64_t bytes)

@@ -27,8 +27,6 @@ using U64 = std::uint64_t;
 using openvdb::Vec3d;
 constexpr U64 kMax = kUnboundedBytes;
 constexpr double kPi = 3.14159265358979323846;
-U64 satAdd(U64 a, U64 b) { return saturatingAdd(a, b); }
-U64 satMul(U64 a, U64 b) { return saturatingMul(a, b); }
 U64 fromDouble(double v)
 {
     return v >= 1.8e19 ? kMax : (v > 0.0 ? U64(std::ceil(v)) : 0);
@@ -89,7 +87,7 @@ U64 shellBlocks(const Vec3d& c, double r, double w, int B)
                 const std::int64_t i1 = std::int64_t(std::floor((c.z() + hi2 - B + 1) / B));
                 if (i1 >= i0) n -= std::min<U64>(n, U64(i1 - i0 + 1));
             }
-            total = satAdd(total, n);
+            total = saturatingAdd(total, n);
         }
     }
     return total;
@@ -128,10 +126,10 @@ std::uint64_t estimateCartesianLevelSetSphereBytes(
     const U64 chunks = fromDouble((2.0 * (r + halfWidth) + 2.0) / 64.0);
     const U64 trees = std::max<U64>(1, std::min(workerThreads(), chunks));
     NodeCounts peak;
-    peak.leaves = satAdd(band.leaves, band.leaves / 4);
-    peak.lowers = std::min(satMul(band.lowers, 3), satMul(band.lowers, trees));
-    peak.uppers = satMul(band.uppers, trees);
-    return satAdd(treeBytes<openvdb::FloatTree>(peak), satMul(band.leaves, sizeof(void*)));
+    peak.leaves = saturatingAdd(band.leaves, band.leaves / 4);
+    peak.lowers = std::min(saturatingMul(band.lowers, 3), saturatingMul(band.lowers, trees));
+    peak.uppers = saturatingMul(band.uppers, trees);
+    return saturatingAdd(treeBytes<openvdb::FloatTree>(peak), saturatingMul(band.leaves, sizeof(void*)));
 }
 
 std::uint64_t estimateBccLevelSetSphereBytes(double radius, const openvdb::Vec3d& center,
@@ -145,12 +143,12 @@ std::uint64_t estimateBccLevelSetSphereBytes(double radius, const openvdb::Vec3d
         // The sphere's centre in each lattice's index space, as Synthetic.cc places it.
         const NodeCounts band =
             shellNodes((center - origin) / spacing - Vec3d(offset), r, halfWidth);
-        bytes = satAdd(bytes, treeBytes<openvdb::FloatTree>(band));
+        bytes = saturatingAdd(bytes, treeBytes<openvdb::FloatTree>(band));
         // Leaf lists: a vector per 8×8 column of leaves over the sphere's box, and a pointer
         // per leaf in it and in the flood fill's leaf list.
         const U64 columns = fromDouble(std::pow(2.0 * (r + halfWidth) / 8.0 + 2.0, 2.0));
-        bytes = satAdd(bytes,
-            satAdd(satMul(columns, 3 * sizeof(void*)), satMul(band.leaves, 2 * sizeof(void*))));
+        bytes = saturatingAdd(bytes,
+            saturatingAdd(saturatingMul(columns, 3 * sizeof(void*)), saturatingMul(band.leaves, 2 * sizeof(void*))));
     }
     return bytes;
 }
