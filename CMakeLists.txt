@@ -34,18 +34,46 @@ if(BCCVDB_SANITIZE)
     add_link_options(-fsanitize=address,undefined)
 endif()
 
-# Every library source in src/ and every test in tests/ is picked up, so adding a file needs no
-# edit here. Sources that include OpenVDB's heavy tools headers are kept few on purpose.
-file(GLOB BCCVDB_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/*.cc)
-add_library(bccvdb ${BCCVDB_SOURCES})
-target_include_directories(bccvdb PUBLIC
-    $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
-target_link_libraries(bccvdb PUBLIC OpenVDB::openvdb TBB::tbb Threads::Threads)
+# The library is built in layers (README, Layout), one static library per folder of src/ and of
+# include/bccvdb/, each linking only the layers below it:
+#
+#   core      lattice, BccGrid, methods and case tables, vocabularies, memory budget, synthetic volumes
+#   io        .vdb pairs, raw volumes, meshes, atomic files          (core)
+#   resample  Cartesian <-> BCC                                      (core)
+#   extract   extraction, sweeps, cell blocks                        (core)
+#   analysis  mesh topology and error, OpenVDB's volumeToMesh        (core)
+#   experiment the paper's tables and the Section 8 report            (all of the above)
+#
+# A layer compiles against a staged include folder that holds its own headers and, through its
+# dependencies, theirs, and nothing else: an include of a higher layer fails to build (the
+# LayeredIncludes tests check that it does). Every source in a layer's folder is picked up, so
+# adding a file needs no edit here. bccvdb is all the layers together.
+set(BCCVDB_LAYERS)
+function(bccvdb_add_layer layer)
+    set(stage ${CMAKE_BINARY_DIR}/layers/${layer})
+    file(MAKE_DIRECTORY ${stage}/bccvdb)
+    file(CREATE_LINK ${CMAKE_CURRENT_SOURCE_DIR}/include/bccvdb/${layer} ${stage}/bccvdb/${layer} SYMBOLIC)
+    file(GLOB sources CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/src/${layer}/*.cc)
+    add_library(bccvdb_${layer} STATIC ${sources})
+    add_library(bccvdb::${layer} ALIAS bccvdb_${layer})
+    target_include_directories(bccvdb_${layer} PUBLIC $<BUILD_INTERFACE:${stage}>)
+    target_link_libraries(bccvdb_${layer} PUBLIC ${ARGN})
+    set(BCCVDB_LAYERS ${BCCVDB_LAYERS} bccvdb_${layer} PARENT_SCOPE)
+endfunction()
+bccvdb_add_layer(core OpenVDB::openvdb TBB::tbb Threads::Threads)
 # OpenVDB's headers emit warnings we cannot fix; keep them out of our -Werror.
 get_target_property(_vdb_inc OpenVDB::openvdb INTERFACE_INCLUDE_DIRECTORIES)
 if(_vdb_inc)
-    target_include_directories(bccvdb SYSTEM PUBLIC ${_vdb_inc})
+    target_include_directories(bccvdb_core SYSTEM PUBLIC ${_vdb_inc})
 endif()
+bccvdb_add_layer(io bccvdb_core)
+bccvdb_add_layer(resample bccvdb_core)
+bccvdb_add_layer(extract bccvdb_core)
+bccvdb_add_layer(analysis bccvdb_core)
+bccvdb_add_layer(experiment bccvdb_io bccvdb_resample bccvdb_extract bccvdb_analysis)
+add_library(bccvdb INTERFACE)
+target_link_libraries(bccvdb INTERFACE ${BCCVDB_LAYERS})
+target_include_directories(bccvdb INTERFACE $<BUILD_INTERFACE:${CMAKE_CURRENT_SOURCE_DIR}/include>)
 
 # The command-line parser is its own small library so the tests (and fuzzers) can reach it.
 add_library(vdb_bcc_args STATIC houdini_free_tools/ToolArgs.cc)
@@ -81,7 +109,8 @@ if(BCCVDB_BUILD_TESTS)
     find_package(GTest REQUIRED)
     file(GLOB BCCVDB_TEST_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/tests/*.cc)
     add_executable(bccvdb_tests ${BCCVDB_TEST_SOURCES})
-    target_include_directories(bccvdb_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests)
+    # src/ too: the tests reach the library's private headers (<core/CellReach.h>, ...).
+    target_include_directories(bccvdb_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests ${CMAKE_CURRENT_SOURCE_DIR}/src)
     target_link_libraries(bccvdb_tests PRIVATE bccvdb vdb_bcc_actions GTest::gtest GTest::gtest_main)
     target_compile_definitions(bccvdb_tests PRIVATE
         BCCVDB_SHARED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
@@ -93,4 +122,17 @@ if(BCCVDB_BUILD_TESTS)
         target_compile_definitions(bccvdb_tests PRIVATE BCCVDB_UNDER_ASAN=1)
     endif()
     gtest_discover_tests(bccvdb_tests DISCOVERY_TIMEOUT 60)
+
+    # The layers hold: a core source cannot include a header of a higher layer (extract), while
+    # it can include its own layer's (the control, so the first fails for the right reason).
+    set(_probe ${CMAKE_BINARY_DIR}/layer_probe)
+    file(WRITE ${_probe}/upward.cc "#include <bccvdb/extract/Extract.h>\n")
+    file(WRITE ${_probe}/own.cc "#include <bccvdb/core/BccGrid.h>\n")
+    foreach(_case upward own)
+        add_test(NAME LayeredIncludes.${_case}
+            COMMAND ${CMAKE_CXX_COMPILER} -std=c++17 -fsyntax-only -I${CMAKE_BINARY_DIR}/layers/core
+                    ${_probe}/${_case}.cc)
+    endforeach()
+    set_tests_properties(LayeredIncludes.upward PROPERTIES
+        PASS_REGULAR_EXPRESSION "No such file or directory|file not found")
 endif()

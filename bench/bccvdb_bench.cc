@@ -39,10 +39,10 @@
 //   median of 5, timed in the same run) as the practical limit.
 //   Output bytes: points·12 + triangles·12 + quads·16 (a quad counts as two triangles).
 //   -check compares the 1- and 2-thread meshes of every bccvdb row (hash of points and faces).
-#include <bccvdb/Extract.h>
-#include <bccvdb/RawIO.h>
-#include <bccvdb/Resample.h>
-#include <bccvdb/Synthetic.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/io/RawIO.h>
+#include <bccvdb/resample/Resample.h>
+#include <bccvdb/core/Synthetic.h>
 
 #include <openvdb/openvdb.h>
 #include <openvdb/tools/LevelSetSphere.h>
@@ -288,7 +288,7 @@ Row marchingCubesRow(const std::string& input, openvdb::FloatGrid::ConstPtr grid
     r.run = [grid, iso](int threads, bool hash) {
         ExtractionOptions opt;
         opt.threads = threads;
-        const PolygonMesh m = marchingCubes(*grid, iso, nullptr, opt);
+        const PolygonMesh m = marchingCubes(*grid, iso, opt).mesh;
         return summarise(m.points, m.triangles, m.quads, hash);
     };
     return r;
@@ -305,7 +305,7 @@ Row bccRow(const std::string& input, std::shared_ptr<const BccFloatGrid> grid, d
     r.run = [grid, iso, method](int threads, bool hash) {
         ExtractionOptions opt;
         opt.threads = threads;
-        const PolygonMesh m = extractIsosurface(*grid, iso, method, nullptr, opt);
+        const PolygonMesh m = extractIsosurface(*grid, iso, method, opt).mesh;
         return summarise(m.points, m.triangles, m.quads, hash);
     };
     return r;

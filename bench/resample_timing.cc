@@ -6,8 +6,8 @@
 // The input is 8-bit Marschner–Lobb (integers 0…255 stored as float, like the paper's data);
 // building it is not timed. Peak RSS is the process's high-water mark (getrusage), so it
 // includes the input and every earlier run: read the increase over the line before.
-#include <bccvdb/Resample.h>
-#include <bccvdb/Synthetic.h>
+#include <bccvdb/resample/Resample.h>
+#include <bccvdb/core/Synthetic.h>
 
 #include <sys/resource.h>
 

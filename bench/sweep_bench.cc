@@ -9,11 +9,11 @@
 // one extraction at each of three isovalues (the quartiles of the isovalues that have a
 // surface), then the ratio sweep / extraction. Every figure is the median of `runs` runs after a
 // warm-up, all in this process, at the default thread count; the ratios are what to read.
-#include <bccvdb/Extract.h>
-#include <bccvdb/RawIO.h>
-#include <bccvdb/Resample.h>
-#include <bccvdb/Sweep.h>
-#include <bccvdb/Synthetic.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/io/RawIO.h>
+#include <bccvdb/resample/Resample.h>
+#include <bccvdb/extract/Sweep.h>
+#include <bccvdb/core/Synthetic.h>
 
 #include <openvdb/openvdb.h>
 

@@ -16,7 +16,9 @@ endif()
 # Coverage feedback must come from the library too, not only from the fuzz targets themselves,
 # or libFuzzer would mutate blindly. -fsanitize=fuzzer-no-link instruments without linking
 # libFuzzer's main, so the tests and the tool built from the same library still link normally.
-target_compile_options(bccvdb PRIVATE -fsanitize=fuzzer-no-link)
+foreach(layer ${BCCVDB_LAYERS})
+    target_compile_options(${layer} PRIVATE -fsanitize=fuzzer-no-link)
+endforeach()
 target_compile_options(vdb_bcc_args PRIVATE -fsanitize=fuzzer-no-link)
 
 set(BCCVDB_TOOL_DIR ${CMAKE_CURRENT_SOURCE_DIR}/../houdini_free_tools)

@@ -10,9 +10,9 @@
 #include "ToolArgs.h"
 #include "vdb_bcc_actions.h"
 
-#include <bccvdb/Method.h>
-#include <bccvdb/RawIO.h>
-#include <bccvdb/MemoryBudget.h>
+#include <bccvdb/core/Method.h>
+#include <bccvdb/io/RawIO.h>
+#include <bccvdb/core/MemoryBudget.h>
 
 #include <algorithm>
 #include <cmath>

@@ -16,9 +16,9 @@
 // sample (a raw float) when flag bit 2 is set.
 #include "FuzzUtil.h"
 
-#include <bccvdb/Extract.h>
-#include <bccvdb/MeshTopology.h>
-#include <bccvdb/Sweep.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/analysis/MeshTopology.h>
+#include <bccvdb/extract/Sweep.h>
 
 #include <cmath>
 #include <limits>
@@ -206,11 +206,14 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size)
 
     ExtractionOptions options;
     options.boundary = boundary;
+    options.countVisitedCells = true;
     ExtractionStats stats;
     PolygonMesh mesh;
     try {
-        mesh = mc ? marchingCubes(*v.cart, iso, &stats, options)
-                  : extractIsosurface(v.grid, iso, method, &stats, options);
+        ExtractionResult r = mc ? marchingCubes(*v.cart, iso, options)
+                                : extractIsosurface(v.grid, iso, method, options);
+        mesh = std::move(r.mesh);
+        stats = r.stats;
     } catch (const openvdb::ValueError& e) {
         fuzz::checkMessage(e, "", "extract");
         const std::string m = e.what();
@@ -275,8 +278,8 @@ extern "C" int LLVMFuzzerTestOneInput(const std::uint8_t* data, size_t size)
         (unsigned long long)stats.triangles, (unsigned long long)stats.cellsIntersected);
 
     options.threads = 1;
-    const PolygonMesh one = mc ? marchingCubes(*v.cart, iso, nullptr, options)
-                               : extractIsosurface(v.grid, iso, method, nullptr, options);
+    const PolygonMesh one = mc ? marchingCubes(*v.cart, iso, options).mesh
+                               : extractIsosurface(v.grid, iso, method, options).mesh;
     FUZZ_CHECK(identical(one, mesh), "one thread gave another mesh");
     return 0;
 }

@@ -9,8 +9,8 @@
 // spacing; then the dimensions; the rest is the file.
 #include "FuzzUtil.h"
 
-#include <bccvdb/InterleavedLayout.h>
-#include <bccvdb/RawIO.h>
+#include <bccvdb/core/InterleavedLayout.h>
+#include <bccvdb/io/RawIO.h>
 
 #include <cmath>
 #include <limits>

@@ -12,9 +12,9 @@
 //   writeVdb and must read back the same.
 #include "FuzzUtil.h"
 
-#include <bccvdb/Extract.h>
-#include <bccvdb/InterleavedLayout.h>
-#include <bccvdb/VdbIO.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/core/InterleavedLayout.h>
+#include <bccvdb/io/VdbIO.h>
 
 #include <openvdb/io/Stream.h>
 
@@ -62,8 +62,7 @@ void meshSmall(const VdbContents& c)
         const auto range = v.valueRange();
         const double iso = 0.5 * (double(range.first) + double(range.second));
         try {
-            ExtractionStats st;
-            const PolygonMesh m = extractIsosurface(v, std::isfinite(iso) ? iso : 0.0, Method::MT, &st);
+            const auto [m, st] = extractIsosurface(v, std::isfinite(iso) ? iso : 0.0, Method::MT, {});
             FUZZ_CHECK(m.points.size() == st.points && m.triangles.size() == st.triangles,
                 "stats disagree with the mesh");
             for (const auto& t : m.triangles) {

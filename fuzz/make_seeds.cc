@@ -5,9 +5,9 @@
 // extraction target. Deterministic: the same corpus every run.
 //
 //   fuzz_make_seeds OUT_DIR [SHARED_DATA_DIR]
-#include <bccvdb/RawIO.h>
-#include <bccvdb/Synthetic.h>
-#include <bccvdb/VdbIO.h>
+#include <bccvdb/io/RawIO.h>
+#include <bccvdb/core/Synthetic.h>
+#include <bccvdb/io/VdbIO.h>
 
 #include <openvdb/io/File.h>
 #include <openvdb/io/Stream.h>

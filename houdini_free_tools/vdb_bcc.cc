@@ -4,7 +4,7 @@
 #include "ToolArgs.h"
 #include "vdb_bcc_actions.h"
 
-#include <bccvdb/AtomicFile.h>
+#include <bccvdb/io/AtomicFile.h>
 
 #include <openvdb/openvdb.h>
 

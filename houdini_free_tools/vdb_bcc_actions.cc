@@ -2,19 +2,19 @@
 // file turns options into calls and results into short reports.
 #include "vdb_bcc_actions.h"
 
-#include <bccvdb/AtomicFile.h>
-#include <bccvdb/CaseTables.h>
-#include <bccvdb/Extract.h>
-#include <bccvdb/MeshIO.h>
-#include <bccvdb/MeshTopology.h>
-#include <bccvdb/PaperExperiment.h>
-#include <bccvdb/RawIO.h>
-#include <bccvdb/Resample.h>
-#include <bccvdb/MemoryBudget.h>
-#include <bccvdb/Sweep.h>
-#include <bccvdb/Synthetic.h>
-#include <bccvdb/VdbIO.h>
-#include <bccvdb/Vocabulary.h>
+#include <bccvdb/io/AtomicFile.h>
+#include <bccvdb/core/CaseTables.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/io/MeshIO.h>
+#include <bccvdb/analysis/MeshTopology.h>
+#include <bccvdb/experiment/PaperExperiment.h>
+#include <bccvdb/io/RawIO.h>
+#include <bccvdb/resample/Resample.h>
+#include <bccvdb/core/MemoryBudget.h>
+#include <bccvdb/extract/Sweep.h>
+#include <bccvdb/core/Synthetic.h>
+#include <bccvdb/io/VdbIO.h>
+#include <bccvdb/core/Vocabulary.h>
 
 #include <openvdb/tools/Count.h>
 
@@ -472,7 +472,8 @@ void actionMesh(const Action& a, ToolState& state)
     ExtractionOptions opt;
     opt.boundary = boundaryOption(a);
     opt.threads = a.getInt("threads", 0);
-    ExtractionStats st;
+    opt.countVisitedCells = true; // reported below
+    ExtractionResult result;
     const auto t0 = std::chrono::steady_clock::now();
     float lo = 0, hi = 0;
     if (m == Method::MC) {
@@ -482,7 +483,7 @@ void actionMesh(const Action& a, ToolState& state)
         }
         if (v.cartesian->activeVoxelCount() == 0) throw openvdb::ValueError("'" + v.name + "' is empty");
         std::tie(lo, hi) = activeRange(*v.cartesian);
-        state.mesh = marchingCubes(*v.cartesian, iso, &st, opt);
+        result = marchingCubes(*v.cartesian, iso, opt);
     } else {
         if (!v.bcc) {
             throw UsageError(std::string("-mesh: method=") + methodName(m) + " meshes a BCC volume, but '" +
@@ -490,8 +491,10 @@ void actionMesh(const Action& a, ToolState& state)
         }
         if (v.bcc->activeSampleCount() == 0) throw openvdb::ValueError("'" + v.name + "' is empty");
         std::tie(lo, hi) = v.bcc->valueRange();
-        state.mesh = extractIsosurface(*v.bcc, iso, m, &st, opt);
+        result = extractIsosurface(*v.bcc, iso, m, opt);
     }
+    state.mesh = std::move(result.mesh);
+    const ExtractionStats& st = result.stats;
     std::ostringstream isoText;
     isoText << iso;
     state.meshName = v.name + " " + methodName(m) + " iso=" + isoText.str();

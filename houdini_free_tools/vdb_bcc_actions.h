@@ -3,9 +3,9 @@
 
 #include "ToolArgs.h"
 
-#include <bccvdb/BccGrid.h>
-#include <bccvdb/PolygonMesh.h>
-#include <bccvdb/Resample.h>
+#include <bccvdb/core/BccGrid.h>
+#include <bccvdb/core/PolygonMesh.h>
+#include <bccvdb/resample/Resample.h>
 
 #include <optional>
 #include <string>

@@ -5,12 +5,13 @@
 // checking the samples against their formulas) or a reference mesh (ref=mesh.ply).
 #include "vdb_bcc_actions.h"
 
-#include <bccvdb/Extract.h>
-#include <bccvdb/MeshError.h>
-#include <bccvdb/MeshIO.h>
-#include <bccvdb/MeshTopology.h>
-#include <bccvdb/Resample.h>
-#include <bccvdb/Synthetic.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/analysis/MeshError.h>
+#include <bccvdb/analysis/OpenVdbMesher.h>
+#include <bccvdb/io/MeshIO.h>
+#include <bccvdb/analysis/MeshTopology.h>
+#include <bccvdb/resample/Resample.h>
+#include <bccvdb/core/Synthetic.h>
 
 #include <malloc.h>
 
@@ -295,13 +296,13 @@ void actionCompare(const Action& a, ToolState& state)
             r.run = [&bcc, iso, m](int t) {
                 ExtractionOptions o;
                 o.threads = t;
-                return extractIsosurface(bcc, iso, m, nullptr, o);
+                return extractIsosurface(bcc, iso, m, o).mesh;
             };
         } else {
             r.run = [cart, iso](int t) {
                 ExtractionOptions o;
                 o.threads = t;
-                return marchingCubes(*cart, iso, nullptr, o);
+                return marchingCubes(*cart, iso, o).mesh;
             };
         }
         rows.push_back(std::move(r));

@@ -1,5 +1,5 @@
 // ReferenceMeshers.h: brute-force reference isosurface extractors and a canonical mesh
-// comparison, for tests only. They share no code with src/Extract.cc: dense loops over a box
+// comparison, for tests only. They share no code with src/extract/Extract.cc: dense loops over a box
 // of anchors, values read one at a time with getValue, points welded through a std::map keyed
 // by the two samples of their edge. Slow on purpose, and small enough to check by eye.
 //
@@ -16,11 +16,11 @@
 //   sameSurfaceUpToQuadDiagonals also allows quads split along the other diagonal.
 #pragma once
 
-#include <bccvdb/BccGrid.h>
-#include <bccvdb/CaseTables.h>
-#include <bccvdb/Lattice.h>
-#include <bccvdb/Method.h>
-#include <bccvdb/PolygonMesh.h>
+#include <bccvdb/core/BccGrid.h>
+#include <bccvdb/core/CaseTables.h>
+#include <bccvdb/core/Lattice.h>
+#include <bccvdb/core/Method.h>
+#include <bccvdb/core/PolygonMesh.h>
 
 #include <openvdb/openvdb.h>
 

@@ -1,10 +1,10 @@
 // TestAtomicFile.cc: output appears whole or not at all: failed writes (thrown mid-way, full
 // disk, missing or read-only folder) leave the old file intact and no temporary file behind,
 // and no writer overwrites the file it reads.
-#include <bccvdb/AtomicFile.h>
-#include <bccvdb/MeshIO.h>
-#include <bccvdb/RawIO.h>
-#include <bccvdb/VdbIO.h>
+#include <bccvdb/io/AtomicFile.h>
+#include <bccvdb/io/MeshIO.h>
+#include <bccvdb/io/RawIO.h>
+#include <bccvdb/io/VdbIO.h>
 
 #include "TestUtil.h"
 

@@ -3,11 +3,11 @@
 // disk (a small tmpfs when mounting is allowed, else RLIMIT_FSIZE): the old file must be intact
 // every time, and no temporary file (AtomicFile's `.NAME.tmpXXXXXX`) may be left where the
 // process had a chance to clean up.
-#include <bccvdb/AtomicFile.h>
-#include <bccvdb/InterleavedLayout.h>
-#include <bccvdb/MeshIO.h>
-#include <bccvdb/RawIO.h>
-#include <bccvdb/VdbIO.h>
+#include <bccvdb/io/AtomicFile.h>
+#include <bccvdb/core/InterleavedLayout.h>
+#include <bccvdb/io/MeshIO.h>
+#include <bccvdb/io/RawIO.h>
+#include <bccvdb/io/VdbIO.h>
 
 #include "TestUtil.h"
 

@@ -1,5 +1,5 @@
 // TestBccGrid.cc: lattice geometry of BccGrid: positions, neighbours, distances, transforms.
-#include <bccvdb/BccGrid.h>
+#include <bccvdb/core/BccGrid.h>
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,8 @@
 // TestCaseTables.cc: the cells of every method and their generated case tables, checked against
 // independent brute-force Marching Tetrahedra on each cell's tetrahedra, against the lattice's
 // geometry, and against the paper's Section 8 figures. Nothing here reuses the generator's code.
-#include <bccvdb/CaseTables.h>
+#include <bccvdb/core/CaseTables.h>
+#include <core/CellReach.h>
 
 #include <gtest/gtest.h>
 

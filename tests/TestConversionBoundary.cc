@@ -2,11 +2,11 @@
 // and even extents, for every filter and both directions: no data-like value is left in an
 // inactive voxel, and the meshes are closed, with the topology of brute-force meshers run on a
 // copy that holds only the active samples (so every other vertex reads the background).
-#include <bccvdb/Extract.h>
-#include <bccvdb/MeshTopology.h>
-#include <bccvdb/Resample.h>
-#include <bccvdb/Sweep.h>
-#include <bccvdb/Synthetic.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/analysis/MeshTopology.h>
+#include <bccvdb/resample/Resample.h>
+#include <bccvdb/extract/Sweep.h>
+#include <bccvdb/core/Synthetic.h>
 
 #include "ReferenceMeshers.h"
 

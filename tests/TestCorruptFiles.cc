@@ -2,12 +2,12 @@
 // written by writeVdb, cut at many offsets or with bytes flipped, and raw files of the wrong
 // size, must give one-line OpenVDB exceptions naming the file, never a crash or a hang; and the
 // tool must answer every kind of bad input with one line on stderr and a non-zero exit.
-#include <bccvdb/Extract.h>
-#include <bccvdb/InterleavedLayout.h>
-#include <bccvdb/MeshIO.h>
-#include <bccvdb/RawIO.h>
-#include <bccvdb/Synthetic.h>
-#include <bccvdb/VdbIO.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/core/InterleavedLayout.h>
+#include <bccvdb/io/MeshIO.h>
+#include <bccvdb/io/RawIO.h>
+#include <bccvdb/core/Synthetic.h>
+#include <bccvdb/io/VdbIO.h>
 
 #include "TestUtil.h"
 

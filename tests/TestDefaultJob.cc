@@ -1,7 +1,7 @@
 // TestDefaultJob.cc: vdb_bcc with no arguments, as a user runs it from a fresh clone: the binary
 // copied into CLONE/build/bin of an empty temporary folder, so that neither the project's data/
 // nor ../shared/data is beside it unless the test puts it there.
-#include <bccvdb/Synthetic.h>
+#include <bccvdb/core/Synthetic.h>
 
 #include "ReferenceMeshers.h"
 #include "TestUtil.h"

@@ -1,9 +1,9 @@
 // TestExtract.cc: properties of the sparse extractor for every method: closed oriented
 // 2-manifolds, the tetrahedral topology kept by the grouped methods, thread-count independence,
 // tiles, bad input, and the one-pass sweep agreeing exactly with real extractions.
-#include <bccvdb/Extract.h>
-#include <bccvdb/MeshTopology.h>
-#include <bccvdb/Sweep.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/analysis/MeshTopology.h>
+#include <bccvdb/extract/Sweep.h>
 
 #include <gtest/gtest.h>
 
@@ -58,8 +58,9 @@ TEST(Extract, EveryMethodGivesClosedOrientedManifoldsOnRandomFields)
     for (unsigned seed = 1; seed <= 12; ++seed) {
         const BccFloatGrid g = randomBcc(seed, 10, seed % 2 == 0);
         for (Method m : kBccMethods) {
-            ExtractionStats stats;
-            const PolygonMesh mesh = extractIsosurface(g, 0.0, m, &stats);
+            ExtractionOptions counting;
+            counting.countVisitedCells = true;
+            const auto [mesh, stats] = extractIsosurface(g, 0.0, m, counting);
             ASSERT_FALSE(mesh.empty());
             const MeshTopology t = analyseMeshTopology(mesh);
             EXPECT_TRUE(t.closedManifold()) << methodName(m) << " seed " << seed << "\n" << t.report();
@@ -98,8 +99,8 @@ TEST(Extract, OutputIsIdenticalForAnyThreadCount)
         ExtractionOptions one, two;
         one.threads = 1;
         two.threads = 2;
-        const PolygonMesh a = extractIsosurface(g, 0.0, m, nullptr, one);
-        const PolygonMesh b = extractIsosurface(g, 0.0, m, nullptr, two);
+        const PolygonMesh a = extractIsosurface(g, 0.0, m, one).mesh;
+        const PolygonMesh b = extractIsosurface(g, 0.0, m, two).mesh;
         EXPECT_TRUE(identical(a, b)) << methodName(m);
     }
 }
@@ -115,9 +116,8 @@ TEST(Extract, ActiveTilesMeshLikeTheirVoxels)
     BccFloatGrid voxelised = g.deepCopy();
     for (Lattice l : {Lattice::Primary, Lattice::Secondary}) voxelised.grid(l).tree().voxelizeActiveTiles();
     for (Method m : {Method::MT, Method::MMH}) {
-        ExtractionStats st, sv;
-        const PolygonMesh a = extractIsosurface(g, 0.0, m, &st);
-        const PolygonMesh b = extractIsosurface(voxelised, 0.0, m, &sv);
+        const auto [a, st] = extractIsosurface(g, 0.0, m, {});
+        const auto [b, sv] = extractIsosurface(voxelised, 0.0, m, {});
         EXPECT_TRUE(identical(a, b)) << methodName(m);
         EXPECT_TRUE(analyseMeshTopology(a).closedManifold()) << methodName(m);
         // Of the tile's 16³ blocks, the border layer and the layer inside it (the blocks whose
@@ -131,8 +131,8 @@ TEST(Extract, ActiveTilesMeshLikeTheirVoxels)
 TEST(Extract, IsovalueOutsideTheDataGivesAnEmptyMesh)
 {
     const BccFloatGrid g = randomBcc(5, 6, false);
-    ExtractionStats st;
-    EXPECT_TRUE(extractIsosurface(g, 5.0, Method::MMH, &st).empty());
+    const auto [mesh, st] = extractIsosurface(g, 5.0, Method::MMH, {});
+    EXPECT_TRUE(mesh.empty());
     EXPECT_EQ(st.cellsIntersected, 0u);
     EXPECT_EQ(st.blocksVisited, 0u);
     EXPECT_TRUE(extractIsosurface(g, -5.0, Method::MT).empty());
@@ -197,16 +197,14 @@ TEST(Sweep, EqualsPerIsovalueExtractionExactly)
         for (Method m : kBccMethods) {
             const SweepCounts sw = sweepIsovalues(g, m, isos, opt);
             for (size_t k = 0; k < isos.size(); k += 3) {
-                ExtractionStats st;
-                extractIsosurface(g, isos[k], m, &st, opt);
+                const ExtractionStats st = extractIsosurface(g, isos[k], m, opt).stats;
                 EXPECT_EQ(sw.cellsIntersected[k], st.cellsIntersected) << methodName(m) << " iso " << isos[k];
                 EXPECT_EQ(sw.triangles[k], st.triangles) << methodName(m) << " iso " << isos[k];
             }
         }
         const SweepCounts sw = sweepIsovaluesCartesian(*cart, isos, opt);
         for (size_t k = 0; k < isos.size(); ++k) {
-            ExtractionStats st;
-            marchingCubes(*cart, isos[k], &st, opt);
+            const ExtractionStats st = marchingCubes(*cart, isos[k], opt).stats;
             EXPECT_EQ(sw.cellsIntersected[k], st.cellsIntersected) << "mc iso " << isos[k];
             EXPECT_EQ(sw.triangles[k], st.triangles) << "mc iso " << isos[k];
         }

@@ -1,6 +1,6 @@
 // TestInterleavedLayout.cc: the paper's Eq. 7 array layout and the Cartesian dense layout,
 // checked element by element against BccGrid's sample positions.
-#include <bccvdb/InterleavedLayout.h>
+#include <bccvdb/core/InterleavedLayout.h>
 
 #include "TestUtil.h"
 

@@ -1,9 +1,10 @@
 // TestMeshError.cc: the mesh-error measures on cases with known answers: a plane's mesh lies on
 // the plane, gradient normals of a linear field are exact on both lattices, closed-form and
 // projected distances agree, and closest points on a reference mesh match brute force.
-#include <bccvdb/Extract.h>
-#include <bccvdb/MeshError.h>
-#include <bccvdb/Synthetic.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/analysis/MeshError.h>
+#include <bccvdb/analysis/OpenVdbMesher.h>
+#include <bccvdb/core/Synthetic.h>
 
 #include <gtest/gtest.h>
 
@@ -65,7 +66,7 @@ TEST(MeshError, PlaneMeshesHaveZeroDistanceAndNormalError)
     ExtractionOptions open;
     open.boundary = Boundary::AllActive; // no surface where the data ends
     for (Method m : {Method::MT, Method::MMO, Method::MMH}) {
-        const PolygonMesh mesh = extractIsosurface(g, 0.8, m, nullptr, open);
+        const PolygonMesh mesh = extractIsosurface(g, 0.8, m, open).mesh;
         ASSERT_GT(mesh.points.size(), 100u) << methodName(m);
         const ErrorStats d = pointDistanceError(mesh, plane, 0.5);
         EXPECT_EQ(d.count, mesh.points.size());

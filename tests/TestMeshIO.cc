@@ -1,6 +1,6 @@
 // TestMeshIO.cc: meshes through PLY (binary, ASCII), OBJ and STL: exact round trips, files from
 // other programs, and errors that name the file and the problem.
-#include <bccvdb/MeshIO.h>
+#include <bccvdb/io/MeshIO.h>
 
 #include "TestUtil.h"
 

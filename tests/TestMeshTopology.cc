@@ -1,6 +1,6 @@
 // TestMeshTopology.cc: analyseMeshTopology and the triangle-quality helpers on hand-built meshes
 // whose answers are known (Euler characteristics, components, manifoldness, volumes).
-#include <bccvdb/MeshTopology.h>
+#include <bccvdb/analysis/MeshTopology.h>
 
 #include <gtest/gtest.h>
 

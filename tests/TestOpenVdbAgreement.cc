@@ -1,10 +1,10 @@
 // TestOpenVdbAgreement.cc: where our meshes and OpenVDB's volumeToMesh mean the same thing, they
 // agree: winding, enclosed volume of level-set spheres, and one point per sign-changing edge.
 // The only test translation unit that includes OpenVDB's VolumeToMesh.h.
-#include <bccvdb/Extract.h>
-#include <bccvdb/MeshIO.h>
-#include <bccvdb/MeshTopology.h>
-#include <bccvdb/Synthetic.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/io/MeshIO.h>
+#include <bccvdb/analysis/MeshTopology.h>
+#include <bccvdb/core/Synthetic.h>
 
 #include <openvdb/tools/VolumeToMesh.h>
 

@@ -1,5 +1,5 @@
 // TestPaperExperiment.cc: Tables 2–4 statistics on hand-made counts whose answers are known.
-#include <bccvdb/PaperExperiment.h>
+#include <bccvdb/experiment/PaperExperiment.h>
 
 #include <gtest/gtest.h>
 

@@ -1,6 +1,6 @@
 // TestRawIO.cc: raw volume files: exact import of each sample type, the shared real volumes,
 // name parsing, round trips through the writers, and a clear error for every bad input.
-#include <bccvdb/RawIO.h>
+#include <bccvdb/io/RawIO.h>
 
 #include "TestUtil.h"
 

@@ -4,9 +4,9 @@
 // and the canonical mesh comparison.
 #include "ReferenceMeshers.h"
 
-#include <bccvdb/Extract.h>
+#include <bccvdb/extract/Extract.h>
 
-#include <bccvdb/MeshTopology.h>
+#include <bccvdb/analysis/MeshTopology.h>
 
 #include <gtest/gtest.h>
 
@@ -530,8 +530,7 @@ TEST(ReferenceTables, ProductionExtractorMatchesTheTableReference)
                     ReferenceInfo info;
                     const PolygonMesh ref =
                         referenceTableMesher(g, iso, m, kTableAnchors, rule, &info);
-                    ExtractionStats stats;
-                    const PolygonMesh got = extractIsosurface(g, iso, m, &stats, options);
+                    const auto [got, stats] = extractIsosurface(g, iso, m, options);
                     std::string why;
                     EXPECT_TRUE(sameTriangleSets(ref, got, 1e-5, &why))
                         << methodName(m) << " seed " << seed << " iso " << iso << ": " << why;

@@ -1,8 +1,8 @@
 // TestResample.cc: Cartesian ↔ BCC resampling: the paper's dimensions, accuracy per filter
 // against direct sampling of smooth functions, exact constants, integer (8-bit) rounding and
 // clamping, and sparse in → sparse out.
-#include <bccvdb/Resample.h>
-#include <bccvdb/Synthetic.h>
+#include <bccvdb/resample/Resample.h>
+#include <bccvdb/core/Synthetic.h>
 
 #include <gtest/gtest.h>
 

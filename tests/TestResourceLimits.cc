@@ -3,15 +3,15 @@
 // results' own memUsage, and the peak resident size where /proc lets us reset it) without being
 // loose, and a step over the bound is refused, by the library and by vdb_bcc, with both numbers
 // in a one-line message.
-#include <bccvdb/MemoryBudget.h>
+#include <bccvdb/core/MemoryBudget.h>
 
-#include <bccvdb/Extract.h>
-#include <bccvdb/RawIO.h>
-#include <bccvdb/TreeMemory.h>
-#include <bccvdb/InterleavedLayout.h>
-#include <bccvdb/Resample.h>
-#include <bccvdb/Sweep.h>
-#include <bccvdb/Synthetic.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/io/RawIO.h>
+#include <bccvdb/core/TreeMemory.h>
+#include <bccvdb/core/InterleavedLayout.h>
+#include <bccvdb/resample/Resample.h>
+#include <bccvdb/extract/Sweep.h>
+#include <bccvdb/core/Synthetic.h>
 
 #include "TestUtil.h"
 
@@ -378,9 +378,9 @@ TEST(ResourceLimits, AnExtractionThatFitsPassesUnderABoundJustAboveItsPeak)
     const std::uint64_t need = peak ? *peak : 2 * meshBytes(mesh);
     mesh = PolygonMesh();
     ScopedMaxMemory bound(roomFor(need + need / 4 + 16 * kMiB));
-    ExtractionStats st;
-    EXPECT_NO_THROW(mesh = extractIsosurface(big, 0.0, Method::MT, &st));
-    EXPECT_EQ(st.cellPasses, 2u);
+    ExtractionResult r;
+    EXPECT_NO_THROW(r = extractIsosurface(big, 0.0, Method::MT, {}));
+    EXPECT_EQ(r.stats.cellPasses, 2u);
 }
 
 TEST(ResourceLimits, AnExtractionTooLargeIsRefusedBeforeMeshing)
@@ -442,11 +442,8 @@ TEST(ResourceLimits, EveryExtractionMakesExactlyTheCountAndTheGeneratePass)
             ExtractionOptions opt;
             for (int threads : {1, 2}) {
                 opt.threads = threads;
-                if (m == Method::MC) {
-                    marchingCubes(*cart, 0.0, &st, opt);
-                } else {
-                    extractIsosurface(g, 0.0, m, &st, opt);
-                }
+                st = m == Method::MC ? marchingCubes(*cart, 0.0, opt).stats
+                                     : extractIsosurface(g, 0.0, m, opt).stats;
                 EXPECT_GT(st.triangles, 0u) << methodName(m);
                 EXPECT_EQ(st.cellPasses, 2u) << methodName(m) << (tight ? " under a tight bound" : "")
                                              << ", " << threads << " thread(s)";
@@ -454,8 +451,7 @@ TEST(ResourceLimits, EveryExtractionMakesExactlyTheCountAndTheGeneratePass)
         }
     }
     // An isovalue without a surface visits no block, and still makes no pass of its own.
-    ExtractionStats st;
-    extractIsosurface(g, 1e6, Method::MMH, &st);
+    const ExtractionStats st = extractIsosurface(g, 1e6, Method::MMH, {}).stats;
     EXPECT_EQ(st.cellPasses, 2u);
 }
 

@@ -1,6 +1,6 @@
 // TestSynthetic.cc: Marschner–Lobb values, dimensions and positions on both lattices, and the
 // BCC narrow-band sphere: distances, signs when probed, sparsity, background and class.
-#include <bccvdb/Synthetic.h>
+#include <bccvdb/core/Synthetic.h>
 
 #include <gtest/gtest.h>
 

@@ -1,7 +1,7 @@
 // TestToolConversion.cc: what vdb_bcc's conversions promise a user: a file that -tobcc wrote
 // reads back as the one volume with both lattices it was, grid by grid as written; -write
 // lattice= chooses what is written; level sets and fog volumes need no isovalue.
-#include <bccvdb/VdbIO.h>
+#include <bccvdb/io/VdbIO.h>
 
 #include "TestUtil.h"
 

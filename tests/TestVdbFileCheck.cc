@@ -1,7 +1,7 @@
 // TestVdbFileCheck.cc: the layout check readVdb runs before OpenVDB reads a file: absurd counts,
 // lengths and offsets are refused at once (with the path and the field), every valid file still
 // reads, and damage that OpenVDB reads as foreign metadata does not escape without the path.
-#include <bccvdb/VdbIO.h>
+#include <bccvdb/io/VdbIO.h>
 
 #include <openvdb/io/File.h>
 #include <openvdb/io/Stream.h>

@@ -1,6 +1,6 @@
 // TestVdbIO.cc: .vdb files with BCC volumes and Cartesian grids: round trips, pairing of grids
 // written by other programs (OpenVDB's io::File, pyopenvdb), vdb_print, and every refusal.
-#include <bccvdb/VdbIO.h>
+#include <bccvdb/io/VdbIO.h>
 
 #include <openvdb/io/File.h>
 

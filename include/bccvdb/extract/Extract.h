@@ -1,0 +1,128 @@
+// Extract.h: isosurface extraction from a BCC volume (MT, MO, MMO, MMH, ...) or from a Cartesian
+// grid (MC), sparse and output-sensitive, into OpenVDB-style polygon lists.
+#pragma once
+
+#include <bccvdb/core/BccGrid.h>
+#include <bccvdb/core/Interrupt.h>
+#include <bccvdb/core/Method.h>
+#include <bccvdb/core/PolygonMesh.h>
+
+#include <cstdint>
+#include <string>
+#include <vector>
+
+namespace bccvdb {
+
+/// @brief What one extraction did, reported with every mesh.
+struct ExtractionStats {
+    std::uint64_t cellsVisited = 0;     ///< cells with at least one active vertex, in visited blocks
+    std::uint64_t cellsIntersected = 0; ///< cells whose vertices lie on both sides of the isovalue
+    std::uint64_t triangles = 0;
+    std::uint64_t points = 0;
+    std::uint64_t blocksVisited = 0;    ///< 8³ blocks of anchors whose value range straddled
+    std::uint64_t blocksSkipped = 0;    ///< candidate blocks skipped by their value range
+    /// Passes over the visited blocks that classify cells, made by this call: the count pass and
+    /// the generate pass (2), plus one recount where an active tile makes a block own points of
+    /// its neighbours. Nothing else in an extraction walks the cells (tests hold it to this).
+    std::uint64_t cellPasses = 0;
+    double trianglesPerCell() const
+    {
+        return cellsIntersected ? double(triangles) / double(cellsIntersected) : 0.0;
+    }
+};
+
+/// @brief Which cells are meshed near the edge of the data.
+enum class Boundary : std::uint8_t {
+    /// A cell is meshed when at least one vertex is an active sample; its other vertices take
+    /// the tree's value there (inactive value, tile value or background). With background 0
+    /// this is the paper's extra layer of zero-valued secondary samples. The default.
+    Active,
+    /// Only cells whose vertices are all active samples (an open boundary).
+    AllActive,
+    /// Only cells whose primary vertices are all active; their secondary vertices may lie
+    /// outside and read the tree's value there. For tetrahedra this is the paper's convention
+    /// (Section 4): tetrahedra whose primary edge lies inside, closed by an extra layer of
+    /// zero-valued secondary samples. On a Cartesian grid it equals AllActive.
+    AllPrimaryActive,
+};
+
+/// Every boundary rule, in the order above.
+const std::vector<Boundary>& allBoundaries();
+/// Command-line name: "active", "allactive", "primary".
+const char* boundaryName(Boundary b);
+/// Parse a command-line name; false for an unknown one.
+bool parseBoundary(const std::string& name, Boundary& out);
+
+/// @brief How to extract. Every field has a default; `{}` is the usual choice.
+struct ExtractionOptions {
+    Boundary boundary = Boundary::Active;
+    /// Worker threads; 0 uses TBB's default. The output is identical for every count.
+    int threads = 0;
+    /// Also count ExtractionStats::cellsVisited (a little extra work in the count pass).
+    bool countVisitedCells = false;
+    /// Progress and cancellation (Interrupt.h); null for none. Called from the worker threads.
+    Interrupter* interrupter = nullptr;
+};
+
+/// @brief What an extraction returns: the mesh and what it took to make it.
+struct ExtractionResult {
+    PolygonMesh mesh;
+    ExtractionStats stats;
+};
+
+/// @brief Extract the isosurface of a BCC volume.
+/// @param grid      the BCC volume (float or double samples)
+/// @param isovalue  in the grid's value units; a sample is below when value < isovalue
+/// @param method    any BCC method (not Method::MC, which meshes Cartesian grids)
+/// @param options   boundary rule, threads, statistics, interrupter
+/// @return the welded mesh in world space (one point per intersected lattice edge used by a
+///         face, plus MMH's case-13 spine points; triangles only) and its statistics. The mesh is
+///         the same for any thread count.
+/// @throw openvdb::ValueError for Method::MC, a non-finite isovalue, an active sample that is
+///        NaN or infinite, or a table or mesh that would not fit in memory: the count pass gives
+///        the exact triangle and point counts, and the mesh is checked against the bound
+///        (checkAllocation in MemoryBudget.h) before it is allocated, with those counts in the
+///        message.
+/// @throw InterruptedError when options.interrupter asks to stop (nothing is returned, nothing
+///        is leaked). Progress: the scan to 10%, the count pass to 55%, the generate pass to 100%.
+/// @note Thread-safe: concurrent calls may share the same const grid.
+///
+/// @code
+///     bccvdb::ExtractionOptions options;
+///     options.threads = 4;
+///     const bccvdb::ExtractionResult r = bccvdb::extractIsosurface(volume, 0.5, bccvdb::Method::MMH, options);
+///     std::cout << r.stats.triangles << " triangles\n";
+/// @endcode
+template<typename TreeT>
+ExtractionResult extractIsosurface(const BccGrid<TreeT>& grid, double isovalue, Method method,
+    const ExtractionOptions& options);
+
+/// @brief The common call: the mesh alone, with the default options.
+template<typename TreeT>
+PolygonMesh extractIsosurface(const BccGrid<TreeT>& grid, double isovalue, Method method)
+{
+    return extractIsosurface(grid, isovalue, method, ExtractionOptions()).mesh;
+}
+
+/// @brief Marching Cubes on a Cartesian scalar grid (float or double), with the same conventions,
+/// refusals, progress and thread-safety as extractIsosurface.
+template<typename GridT>
+ExtractionResult marchingCubes(const GridT& grid, double isovalue, const ExtractionOptions& options);
+
+/// @brief The common call: the mesh alone, with the default options.
+template<typename GridT>
+PolygonMesh marchingCubes(const GridT& grid, double isovalue)
+{
+    return marchingCubes(grid, isovalue, ExtractionOptions()).mesh;
+}
+
+// Instantiated for float and double trees (double samples are classified exactly; points are
+// interpolated in double from the samples converted to float).
+extern template ExtractionResult extractIsosurface(const BccGrid<openvdb::FloatTree>&, double, Method,
+    const ExtractionOptions&);
+extern template ExtractionResult extractIsosurface(const BccGrid<openvdb::DoubleTree>&, double, Method,
+    const ExtractionOptions&);
+extern template ExtractionResult marchingCubes(const openvdb::FloatGrid&, double, const ExtractionOptions&);
+extern template ExtractionResult marchingCubes(const openvdb::DoubleGrid&, double, const ExtractionOptions&);
+
+} // namespace bccvdb

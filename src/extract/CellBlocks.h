@@ -1,0 +1,719 @@
+// CellBlocks.h (internal): the block machinery shared by extraction and the isovalue sweep.
+//
+// Anchors are visited in 8³ blocks (one leaf's worth of primary samples). The blocks to consider
+// (candidates) are the leaf-sized regions within one block of a leaf of either lattice, or of an
+// active tile's border; a block is visited when the combined value range of the regions its
+// cells can read (its 3×3×3 neighbourhood on both lattices) straddles the isovalue.
+//
+// Everything is kept in flat arrays sorted by block: per-leaf summaries (value range and, for
+// one isovalue, the "below" bits of every sample), the candidates with their leaves and their
+// 26 neighbours, found by merging sorted lists rather than hashing, so that the set-up costs a
+// few linear passes over the leaves.
+#pragma once
+
+#include <bccvdb/core/CaseTables.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/core/MemoryBudget.h>
+
+#include <openvdb/tree/ValueAccessor.h>
+
+#include <tbb/blocked_range.h>
+#include <tbb/parallel_for.h>
+#include <tbb/parallel_sort.h>
+
+#if defined(__linux__)
+#include <sys/mman.h>
+#endif
+#if defined(__SSE2__)
+#include <emmintrin.h>
+#endif
+
+#include <algorithm>
+#include <array>
+#include <cstdlib>
+#include <iterator>
+#include <atomic>
+#include <cmath>
+#include <cstdint>
+#include <limits>
+#include <memory>
+#include <sstream>
+#include <type_traits>
+#include <vector>
+
+namespace bccvdb {
+namespace detail {
+
+/// @brief Passes over candidate blocks that classify cells, started by this thread: the
+/// extractor's count and generate passes and the sweep's one pass each add one. A caller takes
+/// the difference around a call (ExtractionStats::cellPasses), so any pass a change slips in
+/// beside the extraction's own (a pre-check, a second count) shows up in the tests.
+inline std::uint64_t& cellPassCounter()
+{
+    static thread_local std::uint64_t passes = 0;
+    return passes;
+}
+
+using openvdb::Coord;
+using openvdb::Vec3d;
+
+constexpr int kBlock = 8;          // anchors per block side; equals the leaf size
+constexpr int kWin = kBlock + 2;   // the sweep's window covers block origin -1 .. +8
+constexpr int kWinVoxels = kWin * kWin * kWin;
+
+inline int windowIndex(int x, int y, int z) // local coordinates in [-1, 8]
+{
+    return ((x + 1) * kWin + (y + 1)) * kWin + (z + 1);
+}
+
+// ---------------------------------------------------------------------------------------------
+// Edge keys: every lattice edge is named by its canonical (lower) sample and a slot.
+//   slots 0-2: primary edge p -- p+e_a;  3-5: secondary edge q -- q+e_a;
+//   6-13: diagonal edge primary p -- secondary p-d, d in {0,1}^3 (slot 6 + d.x + 2 d.y + 4 d.z).
+// Welded points are numbered in the order of (x, y, z, slot) of their edges, which keeps them
+// spatially coherent and makes the numbering independent of how the work was split.
+
+constexpr int kSlots = 14;
+/// Index limit |ijk| < 2^19, refused with a clear message beyond. The block keys below would
+/// hold about 2^23; the bound is the one earlier versions had, and volumes that large do not
+/// fit in memory anyway.
+constexpr int kCoordBias = 1 << 19;
+
+// ---------------------------------------------------------------------------------------------
+// Block keys: a block origin (multiple of 8) packed so that integer order is (x, y, z) order and
+// a neighbour is a constant offset.
+
+using BlockKey = std::uint64_t;
+constexpr BlockKey kKeyBias = BlockKey(1) << 20;
+constexpr BlockKey kKeyX = BlockKey(1) << 42;
+constexpr BlockKey kKeyY = BlockKey(1) << 21;
+constexpr BlockKey kKeyZ = 1;
+
+inline BlockKey blockKey(const Coord& origin)
+{
+    return ((BlockKey(std::int64_t(origin.x() >> 3)) + kKeyBias) << 42) |
+           ((BlockKey(std::int64_t(origin.y() >> 3)) + kKeyBias) << 21) |
+           (BlockKey(std::int64_t(origin.z() >> 3)) + kKeyBias);
+}
+
+inline Coord blockOrigin(BlockKey k)
+{
+    const BlockKey m = (BlockKey(1) << 21) - 1;
+    return Coord(int(std::int64_t((k >> 42) & m) - std::int64_t(kKeyBias)) * kBlock,
+        int(std::int64_t((k >> 21) & m) - std::int64_t(kKeyBias)) * kBlock,
+        int(std::int64_t(k & m) - std::int64_t(kKeyBias)) * kBlock);
+}
+
+/// The key offset of neighbour direction @a d (0..26, (dx+1)*9 + (dy+1)*3 + (dz+1)).
+inline BlockKey directionOffset(int d)
+{
+    const int dx = d / 9 - 1, dy = (d / 3) % 3 - 1, dz = d % 3 - 1;
+    return BlockKey(std::int64_t(dx)) * kKeyX + BlockKey(std::int64_t(dy)) * kKeyY +
+           BlockKey(std::int64_t(dz)) * kKeyZ;
+}
+constexpr int kSelf = 13;
+inline int direction(int dx, int dy, int dz) { return (dx + 1) * 9 + (dy + 1) * 3 + (dz + 1); }
+
+/// Ask for transparent huge pages on a fresh allocation before it is first written: faulting in
+/// 4 KiB pages one by one costs more than writing them on virtual machines.
+inline void adviseHugePages(const void* p, size_t bytes)
+{
+#if defined(__linux__) && defined(MADV_HUGEPAGE)
+    const std::uintptr_t huge = std::uintptr_t(2) << 20;
+    const std::uintptr_t b = (std::uintptr_t(p) + huge - 1) & ~(huge - 1);
+    const std::uintptr_t e = (std::uintptr_t(p) + bytes) & ~(huge - 1);
+    if (bytes >= 2 * huge && e > b) madvise(reinterpret_cast<void*>(b), e - b, MADV_HUGEPAGE);
+#else
+    (void)p;
+    (void)bytes;
+#endif
+}
+
+/// An array that is written in full before it is read: no zero-filling (each thread first
+/// touches what it writes), huge pages.
+template<typename T>
+class Buffer
+{
+public:
+    void allocate(size_t n)
+    {
+        mData.reset(new T[n]);
+        mSize = n;
+        adviseHugePages(mData.get(), n * sizeof(T));
+    }
+    T* data() { return mData.get(); }
+    const T* data() const { return mData.get(); }
+    T& operator[](size_t i) { return mData[i]; }
+    const T& operator[](size_t i) const { return mData[i]; }
+    size_t size() const { return mSize; }
+
+private:
+    std::unique_ptr<T[]> mData;
+    size_t mSize = 0;
+};
+
+/// Resize a vector that is about to be overwritten in full, with huge pages.
+template<typename T>
+inline void resizeForWriting(std::vector<T>& v, size_t n)
+{
+    static_assert(std::is_trivially_copyable<T>::value, "the storage is written before resize()");
+    v.reserve(n);
+    const size_t bytes = n * sizeof(T);
+    adviseHugePages(v.data(), bytes);
+    // resize() zero-fills on one thread, and on a fresh allocation most of that is the kernel
+    // faulting the pages in and clearing them. Take those faults on every worker first, one
+    // byte per page of the raw storage (a trivially copyable type's elements are then
+    // constructed over it by resize()), so that resize() only writes memory that is there.
+    if (v.empty() && bytes >= (size_t(4) << 20)) {
+        constexpr size_t kPage = 4096;
+        unsigned char* storage = reinterpret_cast<unsigned char*>(v.data());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, (bytes + kPage - 1) / kPage, 512),
+            [storage](const tbb::blocked_range<size_t>& r) {
+                for (size_t i = r.begin(); i < r.end(); ++i) storage[i * kPage] = 0;
+            });
+    }
+    v.resize(n);
+}
+
+/// Sorted union of a sorted list shifted by -off, 0 and +off (a dilation along one axis).
+inline std::vector<BlockKey> dilateSorted(const std::vector<BlockKey>& in, BlockKey off)
+{
+    std::vector<BlockKey> out;
+    out.reserve(in.size() * 3 / 2 + 16);
+    size_t i0 = 0, i1 = 0, i2 = 0; // streams: in - off, in, in + off
+    const size_t n = in.size();
+    while (i0 < n || i1 < n || i2 < n) {
+        BlockKey v = std::numeric_limits<BlockKey>::max();
+        if (i0 < n) v = std::min(v, in[i0] - off);
+        if (i1 < n) v = std::min(v, in[i1]);
+        if (i2 < n) v = std::min(v, in[i2] + off);
+        out.push_back(v);
+        if (i0 < n && in[i0] - off == v) ++i0;
+        if (i1 < n && in[i1] == v) ++i1;
+        if (i2 < n && in[i2] + off == v) ++i2;
+    }
+    return out;
+}
+
+/// Sorted union of two sorted lists without duplicates.
+inline std::vector<BlockKey> mergeSorted(const std::vector<BlockKey>& a, const std::vector<BlockKey>& b)
+{
+    std::vector<BlockKey> out;
+    out.reserve(a.size() + b.size());
+    std::set_union(a.begin(), a.end(), b.begin(), b.end(), std::back_inserter(out));
+    return out;
+}
+
+/// For every entry of the sorted @a keys, the index of each of its 26 neighbours in @a keys
+/// (-1 where there is none; entry kSelf is the entry itself). Each direction is one merge-like
+/// sweep, because adding a constant offset keeps the list sorted.
+inline std::vector<std::array<std::int32_t, 27>> neighbourTable(const std::vector<BlockKey>& keys)
+{
+    std::vector<std::array<std::int32_t, 27>> nb;
+    resizeForWriting(nb, keys.size());
+    const size_t n = keys.size();
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 2048), [&](const tbb::blocked_range<size_t>& r) {
+        for (int d = 0; d < 27; ++d) {
+            const BlockKey off = directionOffset(d);
+            size_t j = size_t(std::lower_bound(keys.begin(), keys.end(), keys[r.begin()] + off) - keys.begin());
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                const BlockKey t = keys[i] + off;
+                while (j < n && keys[j] < t) ++j;
+                nb[i][d] = (j < n && keys[j] == t) ? std::int32_t(j) : -1;
+            }
+        }
+    });
+    return nb;
+}
+
+// ---------------------------------------------------------------------------------------------
+// Leaf summaries
+
+struct ValueRange {
+    float lo = std::numeric_limits<float>::max();
+    float hi = std::numeric_limits<float>::lowest();
+    void add(float v)
+    {
+        lo = std::min(lo, v);
+        hi = std::max(hi, v);
+    }
+    void add(const ValueRange& r)
+    {
+        lo = std::min(lo, r.lo);
+        hi = std::max(hi, r.hi);
+    }
+    /// True when a cell reading values from this range could have vertices on both sides.
+    bool straddles(double iso) const { return double(lo) < iso && double(hi) >= iso; }
+};
+
+/// The smallest float f with `double(v) < iso` exactly when `v < f`, for every float v.
+inline float belowThreshold(double iso)
+{
+    // Converting a double beyond the float range is undefined: every float is below such an
+    // isovalue, or none is.
+    if (iso > double(std::numeric_limits<float>::max())) return std::numeric_limits<float>::infinity();
+    if (iso < -double(std::numeric_limits<float>::max())) return -std::numeric_limits<float>::infinity();
+    float f = float(iso);
+    if (double(f) < iso) f = std::nextafter(f, std::numeric_limits<float>::infinity());
+    return f;
+}
+
+
+/// The bits the classification reads from one leaf, together in two cache lines: which samples
+/// lie below the isovalue and which are active, each as 8 words (word x, bit y·8 + z).
+struct LeafBits {
+    std::uint64_t below[8];
+    std::uint64_t active[8];
+};
+
+/// Range, finiteness and below bits of one leaf's 512 values. Returns the offset of the first
+/// non-finite value, or -1.
+template<typename ValueT>
+inline int summariseLeafScalar(const ValueT* buf, ValueRange& range, std::uint64_t* below, float belowF)
+{
+    for (openvdb::Index k = 0; k < 512; ++k) {
+        const float v = float(buf[k]);
+        if (!std::isfinite(v)) return int(k);
+        range.add(v);
+    }
+    if (below) {
+        for (int w = 0; w < 8; ++w) {
+            std::uint64_t bits = 0;
+            for (int k = 0; k < 64; ++k) bits |= std::uint64_t(float(buf[w * 64 + k]) < belowF) << k;
+            below[w] = bits;
+        }
+    }
+    return -1;
+}
+
+template<typename ValueT>
+inline int summariseLeaf(const ValueT* buf, ValueRange& range, std::uint64_t* below, float belowF)
+{
+    return summariseLeafScalar(buf, range, below, belowF);
+}
+
+#if defined(__SSE2__)
+/// The same for float leaves, four values at a time (min and max are exact, so the range is the
+/// scalar one; a leaf with a non-finite value takes the scalar path to find its offset).
+inline int summariseLeaf(const float* buf, ValueRange& range, std::uint64_t* below, float belowF)
+{
+    const __m128 signless = _mm_castsi128_ps(_mm_set1_epi32(0x7fffffff));
+    const __m128 inf = _mm_set1_ps(std::numeric_limits<float>::infinity());
+    const __m128 thr = _mm_set1_ps(belowF);
+    __m128 lo = _mm_set1_ps(std::numeric_limits<float>::max());
+    __m128 hi = _mm_set1_ps(std::numeric_limits<float>::lowest());
+    __m128 finite = _mm_castsi128_ps(_mm_set1_epi32(-1));
+    for (int w = 0; w < 8; ++w) {
+        std::uint64_t bits = 0;
+        for (int q = 0; q < 16; ++q) {
+            const __m128 v = _mm_loadu_ps(buf + w * 64 + q * 4);
+            finite = _mm_and_ps(finite, _mm_cmplt_ps(_mm_and_ps(v, signless), inf)); // NaN: false
+            lo = _mm_min_ps(lo, v);
+            hi = _mm_max_ps(hi, v);
+            bits |= std::uint64_t(_mm_movemask_ps(_mm_cmplt_ps(v, thr))) << (q * 4);
+        }
+        if (below) below[w] = bits;
+    }
+    if (_mm_movemask_ps(finite) != 0xF) return summariseLeafScalar(buf, range, below, belowF);
+    float l[4], h[4];
+    _mm_storeu_ps(l, lo);
+    _mm_storeu_ps(h, hi);
+    for (int i = 0; i < 4; ++i) {
+        range.add(l[i]);
+        range.add(h[i]);
+    }
+    return -1;
+}
+#endif
+
+/// The bits of a constant region: [below + 2·active], all samples alike.
+inline const LeafBits* constantBits(bool below, bool active)
+{
+    static const LeafBits bits[4] = {
+        {{0, 0, 0, 0, 0, 0, 0, 0}, {0, 0, 0, 0, 0, 0, 0, 0}},
+        {{~0ull, ~0ull, ~0ull, ~0ull, ~0ull, ~0ull, ~0ull, ~0ull}, {0, 0, 0, 0, 0, 0, 0, 0}},
+        {{0, 0, 0, 0, 0, 0, 0, 0}, {~0ull, ~0ull, ~0ull, ~0ull, ~0ull, ~0ull, ~0ull, ~0ull}},
+        {{~0ull, ~0ull, ~0ull, ~0ull, ~0ull, ~0ull, ~0ull, ~0ull},
+            {~0ull, ~0ull, ~0ull, ~0ull, ~0ull, ~0ull, ~0ull, ~0ull}},
+    };
+    return &bits[(below ? 1 : 0) + (active ? 2 : 0)];
+}
+
+/// One leaf-sized region of one lattice as a block sees it: a leaf, or a constant (tile or
+/// background) value. Its bits are never null (constant regions share constantBits()).
+template<typename ValueT>
+struct Region {
+    const ValueT* values = nullptr;  ///< the leaf's buffer, or null for a constant
+    const LeafBits* bits = nullptr;
+    float constant = 0.0f;
+
+    float value(int offset) const { return values ? float(values[offset]) : constant; }
+    bool active(int offset) const { return (bits->active[offset >> 6] >> (offset & 63)) & 1; }
+};
+
+/// What a block needs to know about one candidate region, together in one place.
+struct CandidateRegion {
+    std::int32_t leaf[2] = {-1, -1}; ///< per lattice: leaf index, or -1 for a constant
+    float constant[2] = {0.0f, 0.0f};
+    std::uint8_t constantOn[2] = {0, 0};
+};
+
+/// @brief The blocks to visit for one volume (one tree for MC, two for BCC), with their leaves.
+template<typename TreeT>
+struct BlockScan {
+    using LeafT = typename TreeT::LeafNodeType;
+    using ValueT = typename TreeT::ValueType;
+    using RegionT = Region<ValueT>;
+    using Accessor = openvdb::tree::ValueAccessor<const TreeT, false>;
+    static_assert(LeafT::DIM == kBlock, "blocks are leaf-sized");
+
+    int numLattices = 1;
+    const TreeT* trees[2] = {nullptr, nullptr};
+    bool hasBelow = false;
+    float belowF = 0.0f; ///< a sample is below when value < belowF
+
+    // Per lattice, per leaf (sorted by block key): values, value range, bits.
+    std::vector<const ValueT*> leafValues[2];
+    std::vector<ValueRange> leafRanges[2];
+    Buffer<LeafBits> leafBits[2]; ///< written in full by the summaries, in parallel
+
+    std::vector<BlockKey> keys;                        ///< sorted candidate blocks
+    std::vector<std::array<std::int32_t, 27>> nb;      ///< candidate neighbours
+    std::vector<CandidateRegion> regionInfo;           ///< per candidate
+    std::vector<ValueRange> ownRange;                  ///< per candidate: its region, all lattices
+
+    /// @param iso      when given, every leaf's below bits are computed for this isovalue
+    /// @param purpose  what the scan is for, e.g. "meshing with mt at isovalue 0", for the
+    ///                 message of a refusal (its tables are checked against the memory bound)
+    /// @param progress the caller's: the scan is its stage [@a from, @a to], one unit per leaf
+    BlockScan(const TreeT& primary, const TreeT* secondary, const double* iso, const std::string& purpose,
+        Progress& progress, double from, double to)
+        : mPurpose(purpose), mProgress(progress)
+    {
+        progress.beginStage(from, to, primary.leafCount() + (secondary ? secondary->leafCount() : 0));
+        numLattices = secondary ? 2 : 1;
+        trees[0] = &primary;
+        trees[1] = secondary;
+        if (iso) {
+            hasBelow = true;
+            belowF = belowThreshold(*iso);
+        }
+        std::vector<BlockKey> leafKeys[2];
+        summarise(0, secondary ? "primary" : "grid", leafKeys[0]);
+        if (secondary) summarise(1, "secondary", leafKeys[1]);
+        buildCandidates(leafKeys);
+    }
+
+    size_t size() const { return keys.size(); }
+    Coord origin(size_t c) const { return blockOrigin(keys[c]); }
+
+    static Coord directionVector(int d)
+    {
+        return Coord((d / 9 - 1) * kBlock, ((d / 3) % 3 - 1) * kBlock, (d % 3 - 1) * kBlock);
+    }
+
+    /// Range of every value the cells anchored in candidate @a c can read.
+    ValueRange neighbourhoodRange(size_t c, Accessor* acc) const
+    {
+        ValueRange vr;
+        for (int d = 0; d < 27; ++d) {
+            const std::int32_t n = nb[c][d];
+            if (n >= 0) {
+                vr.add(ownRange[size_t(n)]);
+            } else {
+                const Coord p = origin(c) + directionVector(d);
+                for (int l = 0; l < numLattices; ++l) vr.add(float(acc[l].getValue(p)));
+            }
+        }
+        return vr;
+    }
+
+    /// The 27 regions (per lattice) around a block: @a c is its candidate index, or -1 for a
+    /// block that is no candidate (then no leaf lies within a block of it).
+    void regions(std::int64_t c, const Coord& o, Accessor* acc, RegionT (*out)[27]) const
+    {
+        for (int d = 0; d < 27; ++d) {
+            const std::int32_t n = c >= 0 ? nb[size_t(c)][d] : -1;
+            const CandidateRegion* info = n >= 0 ? &regionInfo[size_t(n)] : nullptr;
+            for (int l = 0; l < numLattices; ++l) {
+                RegionT& r = out[l][d];
+                if (info && info->leaf[l] >= 0) {
+                    const size_t li = size_t(info->leaf[l]);
+                    r.values = leafValues[l][li];
+                    r.bits = &leafBits[l][li];
+                    continue;
+                }
+                bool on;
+                if (info) {
+                    r.constant = info->constant[l];
+                    on = info->constantOn[l] != 0;
+                } else {
+                    // No candidate there, so no leaf either (candidates hold every leaf).
+                    const Coord p = o + directionVector(d);
+                    r.constant = float(acc[l].getValue(p));
+                    on = acc[l].isValueOn(p);
+                }
+                r.values = nullptr;
+                r.bits = constantBits(hasBelow && r.constant < belowF, on);
+            }
+        }
+    }
+
+    /// Fill the sweep's window (values and active states at block origin -1 .. +8, both
+    /// lattices, kWinVoxels each) of candidate @a c.
+    void gather(size_t c, Accessor* acc, float* values, std::uint8_t* active) const
+    {
+        RegionT reg[2][27];
+        regions(std::int64_t(c), origin(c), acc, reg);
+        for (int l = 0; l < numLattices; ++l) {
+            for (int x = -1; x <= kBlock; ++x) {
+                for (int y = -1; y <= kBlock; ++y) {
+                    for (int z = -1; z <= kBlock; ++z) {
+                        const RegionT& r = reg[l][regionOf(x, y, z)];
+                        const int n = (x & 7) << 6 | (y & 7) << 3 | (z & 7);
+                        const int w = l * kWinVoxels + windowIndex(x, y, z);
+                        values[w] = r.value(n);
+                        active[w] = r.active(n) ? 1 : 0;
+                    }
+                }
+            }
+        }
+    }
+
+    /// Region (0..26) holding block-local coordinate (x, y, z), each in [-8, 15].
+    static int regionOf(int x, int y, int z)
+    {
+        return ((x >> 3) + 1) * 9 + ((y >> 3) + 1) * 3 + ((z >> 3) + 1);
+    }
+
+private:
+    void summarise(int l, const char* latticeLabel, std::vector<BlockKey>& leafKeys)
+    {
+        const TreeT& t = *trees[l];
+        // What this lattice's summaries take, per leaf, before any of them is allocated.
+        const std::uint64_t perLeaf = sizeof(const LeafT*) + sizeof(std::pair<BlockKey, std::uint32_t>) +
+                                      sizeof(const ValueT*) + sizeof(ValueRange) + sizeof(LeafBits) +
+                                      sizeof(BlockKey) + sizeof(int);
+        checkAllocation(saturatingMul(t.leafCount(), perLeaf),
+            mPurpose + " (the block scan of " + std::to_string(t.leafCount()) + " " + latticeLabel + " leaves)");
+        std::vector<const LeafT*> list;
+        list.reserve(t.leafCount());
+        t.getNodes(list);
+        const size_t n = list.size();
+        for (const LeafT* leaf : list) checkIndexRange(leaf->origin());
+        // Sort the leaves by block key first, so that the summaries are written in order.
+        std::vector<std::pair<BlockKey, std::uint32_t>> order(n);
+        for (size_t i = 0; i < n; ++i) order[i] = {blockKey(list[i]->origin()), std::uint32_t(i)};
+        tbb::parallel_sort(order.begin(), order.end());
+        leafValues[l].resize(n);
+        leafRanges[l].resize(n);
+        leafBits[l].allocate(n);
+        leafKeys.resize(n);
+        std::vector<int> bad(n, -1); // by position in getNodes order
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 64), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                const size_t src = order[i].second;
+                const LeafT* leaf = list[src];
+                leafValues[l][i] = leaf->buffer().data();
+                leafKeys[i] = order[i].first;
+                LeafBits& bits = leafBits[l][i];
+                ValueRange vr;
+                const int b = summariseLeaf(leaf->buffer().data(), vr, hasBelow ? bits.below : nullptr, belowF);
+                if (b >= 0) bad[src] = b;
+                leafRanges[l][i] = vr;
+                if (!hasBelow) std::fill(std::begin(bits.below), std::end(bits.below), 0ull);
+                // Word x of a leaf's value mask holds the (y, z) bits of row x: bit y·8 + z.
+                for (int w = 0; w < 8; ++w) bits.active[w] = leaf->getValueMask().template getWord<std::uint64_t>(w);
+            }
+            mProgress.advance(r.size());
+        });
+        for (size_t i = 0; i < n; ++i) {
+            if (bad[i] >= 0) {
+                std::ostringstream os;
+                os << "refusing to mesh: " << latticeLabel << " sample "
+                   << list[i]->offsetToGlobalCoord(openvdb::Index(bad[i])) << " is "
+                   << list[i]->getValue(openvdb::Index(bad[i])) << " (NaN or infinite)";
+                OPENVDB_THROW(openvdb::ValueError, os.str());
+            }
+        }
+        // Tiles: a fast parallel scan of the internal nodes' tables; only if it finds a
+        // non-finite tile does the (slow, ordered) iterator name the first one.
+        if (hasNonFiniteTile(t)) {
+            auto it = t.cbeginValueAll();
+            it.setMaxDepth(it.getLeafDepth() - 1);
+            for (; it; ++it) {
+                if (!std::isfinite(float(*it))) {
+                    std::ostringstream os;
+                    os << "refusing to mesh: a " << latticeLabel << " tile at " << it.getCoord()
+                       << " has value " << *it << " (NaN or infinite)";
+                    OPENVDB_THROW(openvdb::ValueError, os.str());
+                }
+            }
+        }
+        if (!std::isfinite(float(t.background()))) {
+            OPENVDB_THROW(openvdb::ValueError,
+                std::string("refusing to mesh: the ") + latticeLabel + " background is not finite");
+        }
+        // Active tiles: their interiors are constant and produce nothing; mesh their border.
+        {
+            auto it = t.cbeginValueOn();
+            it.setMaxDepth(it.getLeafDepth() - 1);
+            for (; it; ++it) {
+                openvdb::CoordBBox box;
+                it.getBoundingBox(box);
+                checkIndexRange(box.min());
+                checkIndexRange(box.max());
+                const Coord lo = blockOf(box.min()), hi = blockOf(box.max());
+                for (int x = lo.x(); x <= hi.x(); x += kBlock)
+                    for (int y = lo.y(); y <= hi.y(); y += kBlock)
+                        for (int z = lo.z(); z <= hi.z(); z += kBlock) {
+                            const bool border = x == lo.x() || x == hi.x() || y == lo.y() ||
+                                                y == hi.y() || z == lo.z() || z == hi.z();
+                            if (border) mTileBorder.push_back(blockKey(Coord(x, y, z)));
+                        }
+            }
+        }
+    }
+
+    /// True if a tile (of any level, active or not) holds a NaN or infinite value.
+    static bool hasNonFiniteTile(const TreeT& t)
+    {
+        using RootT = typename TreeT::RootNodeType;
+        using Node2 = typename RootT::ChildNodeType;
+        using Node1 = typename Node2::ChildNodeType;
+        static_assert(std::is_same<typename Node1::ChildNodeType, LeafT>::value, "a four-level tree");
+        for (auto it = t.root().cbeginValueAll(); it; ++it) {
+            if (!std::isfinite(float(*it))) return true;
+        }
+        auto scan = [](const auto& nodes) {
+            std::atomic<bool> bad{false};
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, nodes.size(), 8), [&](const tbb::blocked_range<size_t>& r) {
+                for (size_t i = r.begin(); i < r.end() && !bad; ++i) {
+                    const auto& node = *nodes[i];
+                    const auto* table = node.getTable();
+                    const auto& children = node.getChildMask();
+                    for (openvdb::Index n = 0; n < node.NUM_VALUES; ++n) {
+                        if (!children.isOn(n) && !std::isfinite(float(table[n].getValue()))) {
+                            bad = true;
+                            break;
+                        }
+                    }
+                }
+            });
+            return bad.load();
+        };
+        std::vector<const Node2*> n2;
+        t.getNodes(n2);
+        if (scan(n2)) return true;
+        std::vector<const Node1*> n1;
+        t.getNodes(n1);
+        return scan(n1);
+    }
+
+    static Coord blockOf(const Coord& c)
+    {
+        return Coord(c.x() & ~(kBlock - 1), c.y() & ~(kBlock - 1), c.z() & ~(kBlock - 1));
+    }
+
+    static void checkIndexRange(const Coord& c)
+    {
+        for (int a = 0; a < 3; ++a) {
+            if (std::abs(c[a]) >= kCoordBias - 3 * kBlock) {
+                std::ostringstream os;
+                os << "index " << c << " lies outside the supported index range (|i| < "
+                   << (kCoordBias - 3 * kBlock) << ")";
+                OPENVDB_THROW(openvdb::ValueError, os.str());
+            }
+        }
+    }
+
+    void buildCandidates(std::vector<BlockKey>* leafKeys)
+    {
+        std::vector<BlockKey> seeds = leafKeys[0];
+        if (numLattices == 2) seeds = mergeSorted(leafKeys[0], leafKeys[1]);
+        if (!mTileBorder.empty()) {
+            std::sort(mTileBorder.begin(), mTileBorder.end());
+            mTileBorder.erase(std::unique(mTileBorder.begin(), mTileBorder.end()), mTileBorder.end());
+            seeds = mergeSorted(seeds, mTileBorder);
+            mTileBorder = {};
+        }
+        keys = dilateSorted(dilateSorted(dilateSorted(seeds, kKeyZ), kKeyY), kKeyX);
+        const size_t n = keys.size();
+        checkAllocation(saturatingMul(n, sizeof(std::array<std::int32_t, 27>) + sizeof(CandidateRegion) + sizeof(ValueRange)),
+            mPurpose + " (the block scan's table of " + std::to_string(n) + " candidate blocks)");
+        nb = neighbourTable(keys);
+        regionInfo.assign(n, CandidateRegion());
+        for (int l = 0; l < numLattices; ++l) {
+            size_t j = 0;
+            const std::vector<BlockKey>& lk = leafKeys[l];
+            for (size_t i = 0; i < n; ++i) {
+                while (j < lk.size() && lk[j] < keys[i]) ++j;
+                if (j < lk.size() && lk[j] == keys[i]) regionInfo[i].leaf[l] = std::int32_t(j);
+            }
+        }
+        ownRange.resize(n);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 1024), [&](const tbb::blocked_range<size_t>& r) {
+            Accessor acc[2] = {Accessor(*trees[0]), Accessor(numLattices == 2 ? *trees[1] : *trees[0])};
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                ValueRange vr;
+                CandidateRegion& info = regionInfo[i];
+                for (int l = 0; l < numLattices; ++l) {
+                    if (info.leaf[l] >= 0) {
+                        vr.add(leafRanges[l][size_t(info.leaf[l])]);
+                    } else {
+                        const Coord p = blockOrigin(keys[i]);
+                        info.constant[l] = float(acc[l].getValue(p));
+                        info.constantOn[l] = acc[l].isValueOn(p) ? 1 : 0;
+                        vr.add(info.constant[l]);
+                    }
+                }
+                ownRange[i] = vr;
+            }
+        });
+    }
+
+    std::vector<BlockKey> mTileBorder;
+    std::string mPurpose;
+    Progress& mProgress;
+};
+
+// ---------------------------------------------------------------------------------------------
+// Cells prepared for the sweep's window
+
+struct PreparedCell {
+    std::vector<int> window;        // per vertex: lattice * kWinVoxels + window index at anchor 0
+    std::vector<Sample> vertices;   // offsets from the anchor
+    const CaseTable* table = nullptr;
+    bool centre = false;
+};
+
+inline std::vector<PreparedCell> prepareCells(const MethodCells& mc)
+{
+    std::vector<PreparedCell> out;
+    for (size_t c = 0; c < mc.cells.size(); ++c) {
+        PreparedCell pc;
+        pc.vertices = mc.cells[c].vertices;
+        pc.table = &mc.tables[c];
+        pc.centre = mc.cells[c].centreVertex;
+        for (const Sample& s : pc.vertices) {
+            const int lat = s.lattice == Lattice::Primary ? 0 : 1;
+            pc.window.push_back(lat * kWinVoxels + windowIndex(s.ijk.x(), s.ijk.y(), s.ijk.z()));
+        }
+        out.push_back(std::move(pc));
+    }
+    return out;
+}
+
+/// @brief Whether a cell is meshed under a boundary rule, from its vertices' active flags.
+inline bool cellIsMeshed(Boundary boundary, int anyActive, int allActive, int allPrimaryActive)
+{
+    switch (boundary) {
+    case Boundary::Active: return anyActive != 0;
+    case Boundary::AllActive: return allActive != 0;
+    case Boundary::AllPrimaryActive: return allPrimaryActive != 0;
+    }
+    return false;
+}
+
+} // namespace detail
+} // namespace bccvdb

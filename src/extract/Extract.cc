@@ -1,0 +1,991 @@
+// Extract.cc: the sparse, output-sensitive isosurface extractor shared by every method.
+//
+// Passes, in the spirit of VTK's Flying Edges (the heavy passes are parallel over blocks, and
+// the output arrays are allocated once, at their exact size):
+//   1. scan (CellBlocks.h): per leaf of each lattice, the range of all its values (active or
+//      not, since cells read inactive values too) and the bit of every sample that lies below
+//      the isovalue; non-finite values are refused here. The candidate blocks and their
+//      neighbours; a block is visited when its neighbourhood's range straddles the isovalue.
+//   2. count: per visited block, classify its cells 10 anchors at a time with bit operations
+//      on rows of below/active bits, count its triangles, and mark the lattice edges it *owns*
+//      (whose canonical sample lies in the block) that any visited block's cells use: the
+//      cells of the neighbouring anchors are classified too, so no block needs another's
+//      results and nothing is stored but the owned edges' ids.
+//   (check: the counts are exact, so the mesh's bytes are checked against the memory bound
+//    here, before the output is allocated: MemoryBudget.h. Every table above is checked the
+//    same way where it is allocated, from its own element sizes.)
+//   3. number: the global point order is the order of (x, y, z, slot) of the edges. Within one
+//      block's (x, y) row of owned edges that order is the bit order; the rows of all blocks
+//      are ordered (block x, x, block y, y, block z), so prefix sums over per-row counts give
+//      every point its index. The output arrays are allocated once, at their exact size.
+//   4. generate: per visited block, write its owned points and its triangles, whose corners
+//      are looked up in the owning block's rows. Points and triangles land where the numbering
+//      says, so the output is identical for any thread count.
+#include "CellBlocks.h"
+
+#include <bccvdb/core/MemoryBudget.h>
+
+#include <tbb/enumerable_thread_specific.h>
+#include <tbb/parallel_invoke.h>
+#include <tbb/task_arena.h>
+
+#include <memory>
+#include <type_traits>
+
+namespace bccvdb {
+
+namespace {
+
+using namespace detail;
+
+constexpr int kExt = 12;                       // mask window: samples at block origin -2 .. +9
+constexpr int kRows = kExt * kExt;             // (x, y) rows of the window, per lattice
+constexpr std::uint32_t kAnchorBits = 0x3FF;   // anchors z = -1 .. 8 (bit j is z = j - 1)
+constexpr std::uint32_t kInteriorBits = 0x1FE; // anchors z = 0 .. 7
+constexpr int kRowIds = kBlock * kSlots;       // owned edge ids per (x, y) row: z·14 + slot
+constexpr int kOwnedIds = kBlock * kBlock * kRowIds; // 7168
+constexpr int kNearIds = 10 * 10 * 10 * kSlots;      // edges at block coordinates -1 .. 8
+constexpr int kMaxCells = 16;
+
+inline int popcount(std::uint32_t v) { return __builtin_popcount(v); }
+inline int lowestBit(std::uint32_t v) { return __builtin_ctz(v); }
+
+/// Id of an owned edge: canonical sample (x, y, z) in [0, 8)³ of the block, and slot.
+inline int ownedId(int x, int y, int z, int slot) { return ((x * kBlock + y) * kBlock + z) * kSlots + slot; }
+/// Id of an edge whose canonical sample lies at block coordinates in [-1, 8]³.
+inline int nearId(int x, int y, int z, int slot)
+{
+    return (((x + 1) * 10 + (y + 1)) * 10 + (z + 1)) * kSlots + slot;
+}
+inline bool inBlock(int x, int y, int z)
+{
+    return unsigned(x) < unsigned(kBlock) && unsigned(y) < unsigned(kBlock) && unsigned(z) < unsigned(kBlock);
+}
+inline int side(int v) { return v < 0 ? -1 : (v >= kBlock ? 1 : 0); }
+
+struct FastEdge {
+    std::int8_t ox = 0, oy = 0, oz = 0; // canonical sample's offset from the anchor
+    std::uint8_t slot = 0;
+};
+
+/// A cell prepared for the row masks: where each vertex's bits are, and its edges' keys.
+struct FastCell {
+    int nv = 0;
+    int rowOff[8] = {}; // lattice·kRows + dx·kExt + dy
+    int shift[8] = {};  // dz + 1
+    int lattice[8] = {};
+    Coord offset[8];
+    std::uint32_t primaryVertices = 0;
+    bool centre = false;
+    bool centreChangesEdges = false; // the centre bit changes which edges carry points
+    const CaseTable* table = nullptr;
+    std::vector<FastEdge> edges;
+    std::vector<std::uint32_t> usedEdges; // per case: the table edges its triangles use
+    /// Per axis: the edges an anchor just below (index 0) or just above (index 1) the block can
+    /// make the block own (canonical offset +1, or -1, along that axis).
+    std::uint32_t sideEdges[3][2] = {};
+    std::uint32_t allEdges = 0;
+
+    std::uint32_t relevant(int sx, int sy) const
+    {
+        std::uint32_t m = allEdges;
+        if (sx) m &= sideEdges[0][sx > 0];
+        if (sy) m &= sideEdges[1][sy > 0];
+        return m;
+    }
+};
+
+std::vector<FastCell> prepareFastCells(const MethodCells& mc)
+{
+    std::vector<FastCell> out;
+    for (size_t c = 0; c < mc.cells.size(); ++c) {
+        const CellDefinition& def = mc.cells[c];
+        FastCell fc;
+        fc.nv = int(def.vertices.size());
+        fc.table = &mc.tables[c];
+        fc.centre = def.centreVertex;
+        if (fc.nv > 8 || fc.table->edges.size() > 32) {
+            OPENVDB_THROW(openvdb::ValueError, "cell " + def.name + " is too large for the extractor");
+        }
+        for (int i = 0; i < fc.nv; ++i) {
+            const Sample& s = def.vertices[size_t(i)];
+            for (int a = 0; a < 3; ++a) {
+                if (s.ijk[a] < -1 || s.ijk[a] > 1) {
+                    OPENVDB_THROW(openvdb::ValueError, "cell " + def.name + " reaches beyond one sample");
+                }
+            }
+            fc.lattice[i] = s.lattice == Lattice::Primary ? 0 : 1;
+            fc.offset[i] = s.ijk;
+            fc.rowOff[i] = fc.lattice[i] * kRows + s.ijk.x() * kExt + s.ijk.y();
+            fc.shift[i] = s.ijk.z() + 1;
+            if (s.lattice == Lattice::Primary) fc.primaryVertices |= 1u << i;
+        }
+        for (const auto& e : fc.table->edges) {
+            FastEdge fe;
+            int a = e[0], b = e[1];
+            const Sample& sa = def.vertices[size_t(a)];
+            const Sample& sb = def.vertices[size_t(b)];
+            if (sa.lattice == sb.lattice) {
+                if (sb.ijk < sa.ijk) std::swap(a, b);
+                const Coord d = def.vertices[size_t(b)].ijk - def.vertices[size_t(a)].ijk;
+                const int axis = d.x() ? 0 : (d.y() ? 1 : 2);
+                if (std::abs(d.x()) + std::abs(d.y()) + std::abs(d.z()) != 1 || d[axis] != 1) {
+                    OPENVDB_THROW(openvdb::ValueError, "cell " + def.name + " has an edge that is no lattice edge");
+                }
+                fe.slot = std::uint8_t((sa.lattice == Lattice::Primary ? 0 : 3) + axis);
+            } else {
+                if (sa.lattice == Lattice::Secondary) std::swap(a, b);
+                const Coord d = def.vertices[size_t(a)].ijk - def.vertices[size_t(b)].ijk;
+                for (int k = 0; k < 3; ++k) {
+                    if (d[k] < 0 || d[k] > 1) {
+                        OPENVDB_THROW(openvdb::ValueError, "cell " + def.name + " has an edge that is no lattice edge");
+                    }
+                }
+                fe.slot = std::uint8_t(6 + d.x() + 2 * d.y() + 4 * d.z());
+            }
+            const Coord& o = def.vertices[size_t(a)].ijk;
+            fe.ox = std::int8_t(o.x());
+            fe.oy = std::int8_t(o.y());
+            fe.oz = std::int8_t(o.z());
+            const std::uint32_t bit = 1u << fc.edges.size();
+            fc.allEdges |= bit;
+            for (int axis = 0; axis < 3; ++axis) {
+                if (o[axis] == 1) fc.sideEdges[axis][0] |= bit;
+                if (o[axis] == -1) fc.sideEdges[axis][1] |= bit;
+            }
+            fc.edges.push_back(fe);
+        }
+        const int cases = fc.table->caseCount();
+        fc.usedEdges.assign(size_t(cases), 0);
+        for (int k = 0; k < cases; ++k) {
+            for (std::uint32_t t = fc.table->caseOffsets[k]; t < fc.table->caseOffsets[k + 1]; ++t) {
+                for (int v = 0; v < 3; ++v) fc.usedEdges[size_t(k)] |= 1u << fc.table->triangles[t][v];
+            }
+        }
+        if (fc.centre) {
+            const int real = 1 << fc.nv;
+            for (int k = 0; k < real && k + real < cases; ++k) {
+                if (fc.usedEdges[size_t(k)] != fc.usedEdges[size_t(k + real)]) fc.centreChangesEdges = true;
+            }
+        }
+        out.push_back(std::move(fc));
+    }
+    if (out.size() > size_t(kMaxCells)) OPENVDB_THROW(openvdb::ValueError, "too many cells per anchor");
+    for (const FastCell& fc : out) {
+        if (fc.nv != out.front().nv) OPENVDB_THROW(openvdb::ValueError, "cells of one method differ in size");
+    }
+    return out;
+}
+
+/// Storage for the owned edge ids of many blocks, per thread, in chunks that never move.
+class IdPool
+{
+public:
+    const std::uint16_t* store(const std::vector<std::uint16_t>& ids)
+    {
+        if (ids.empty()) return nullptr;
+        if (mUsed + ids.size() > mSize) {
+            mSize = std::max(std::min(mSize * 2, size_t(1) << 23), ids.size());
+            mChunks.emplace_back(new std::uint16_t[mSize]);
+            adviseHugePages(mChunks.back().get(), mSize * sizeof(std::uint16_t));
+            mUsed = 0;
+        }
+        std::uint16_t* out = mChunks.back().get() + mUsed;
+        std::copy(ids.begin(), ids.end(), out);
+        mUsed += ids.size();
+        return out;
+    }
+
+private:
+    std::vector<std::unique_ptr<std::uint16_t[]>> mChunks;
+    size_t mSize = size_t(1) << 15, mUsed = size_t(1) << 15; // the first chunk holds 2^16 ids (128 KiB), then doubling
+};
+
+/// What the count pass leaves for the blocks that own points, one entry per owner.
+struct Owners {
+    std::vector<const std::uint16_t*> ids;       ///< owned edge ids, ascending (rowOffset[64])
+    Buffer<std::uint16_t> rowOffset;             ///< 65 per owner: ids of row r (x·8 + y)
+    Buffer<std::uint32_t> rowStart;              ///< 64 per owner: global index of each row
+    std::vector<std::uint32_t> triangles;
+    std::vector<std::uint32_t> foreignDirections; ///< neighbours owning this block's corners
+    std::vector<std::uint32_t> cellsVisited, cellsIntersected;
+
+    /// Bytes per owner of the tables below.
+    static constexpr std::uint64_t kBytesPerOwner = sizeof(const std::uint16_t*) + 65 * sizeof(std::uint16_t) +
+                                                    64 * sizeof(std::uint32_t) + 4 * sizeof(std::uint32_t);
+
+    void resize(size_t n, const std::string& purpose)
+    {
+        checkAllocation(saturatingMul(n, kBytesPerOwner),
+            purpose + " (the extractor's tables of " + std::to_string(n) + " blocks)");
+        ids.assign(n, nullptr);
+        rowOffset.allocate(n * 65); // written in full by the count pass
+        rowStart.allocate(n * 64);  // and by the numbering
+        triangles.assign(n, 0);
+        foreignDirections.assign(n, 0);
+        cellsVisited.assign(n, 0);
+        cellsIntersected.assign(n, 0);
+    }
+    const std::uint16_t* rows(size_t o) const { return rowOffset.data() + o * 65; }
+};
+
+template<typename TreeT>
+struct Extractor {
+    using Scan = BlockScan<TreeT>;
+    using RegionT = typename Scan::RegionT;
+    using Accessor = typename Scan::Accessor;
+
+    struct Scratch {
+        std::uint32_t rows[2 * kRows]; // per lattice row: below bits | active bits << 16
+        std::uint32_t possible[10 * 12]; // per anchor row (x+1)·12 + y+1: anchors that may straddle
+        RegionT regions[2][27];
+        std::uint64_t owned[kOwnedIds / 64];
+        std::uint32_t ownGlobal[kOwnedIds];
+        std::uint32_t nearGlobal[kNearIds];
+        std::uint32_t nearStamp[kNearIds];
+        std::uint32_t stamp = 0;
+        std::vector<std::uint16_t> ids;
+        Scratch() { std::fill(std::begin(nearStamp), std::end(nearStamp), 0u); }
+    };
+
+    /// Below bits and meshed/straddling anchors of one cell along one anchor row.
+    struct RowCase {
+        std::uint32_t bits[8];
+        std::uint32_t meshed, straddle;
+    };
+
+    const Scan& scan;
+    const openvdb::math::Transform& xform;
+    const double iso;
+    const Boundary boundary;
+    const std::vector<FastCell>& cells;
+    const int numLattices;
+    bool countVisited = true; ///< count the meshed cells (only for the statistics)
+
+    // Owners: the visited blocks, plus (rarely) blocks that only own points of neighbours.
+    std::vector<BlockKey> ownerKeys;
+    std::vector<std::int64_t> ownerCandidate; // candidate index, or -1
+    std::vector<std::uint8_t> ownerVisited;
+    std::vector<std::int32_t> ownerOfCandidate; // when every owner is a candidate
+    std::vector<std::array<std::int32_t, 27>> ownerNb; // otherwise
+    Owners owners;
+
+    tbb::enumerable_thread_specific<std::unique_ptr<Scratch>> scratch;
+    tbb::enumerable_thread_specific<IdPool> pools;
+
+    Extractor(const Scan& s, const openvdb::math::Transform& x, double isovalue, Boundary b,
+        const std::vector<FastCell>& c)
+        : scan(s), xform(x), iso(isovalue), boundary(b), cells(c), numLattices(s.numLattices)
+    {
+    }
+
+    Scratch& local()
+    {
+        auto& p = scratch.local();
+        if (!p) p.reset(new Scratch);
+        return *p;
+    }
+
+    std::int32_t neighbour(size_t o, int d) const
+    {
+        if (!ownerNb.empty()) return ownerNb[o][size_t(d)];
+        const std::int32_t n = scan.nb[size_t(ownerCandidate[o])][size_t(d)];
+        return n >= 0 ? ownerOfCandidate[size_t(n)] : -1;
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Row masks: bit w of row (wx, wy) of lattice l is the sample at block coordinates
+    // (wx - 2, wy - 2, w - 2); bits 16 + w say whether it is active.
+
+    void buildMasks(Scratch& s) const
+    {
+        for (int l = 0; l < numLattices; ++l) {
+            for (int rx = 0; rx < 3; ++rx) {
+                const int x0 = rx == 0 ? 6 : 0, x1 = rx == 2 ? 2 : 8; // leaf-local x range
+                for (int lx = x0; lx < x1; ++lx) {
+                    const int wx = (rx - 1) * 8 + lx + 2;
+                    std::uint32_t* row = s.rows + l * kRows + wx * kExt;
+                    for (int ry = 0; ry < 3; ++ry) {
+                        const RegionT* reg = &s.regions[l][rx * 9 + ry * 3];
+                        buildRowMasks(reg[0].bits, reg[1].bits, reg[2].bits, lx, ry, row);
+                    }
+                }
+            }
+        }
+    }
+
+    /// The rows (wx, ·) of one region column (ry): bytes y of word x of the three regions
+    /// along z give window bits 0-1 (z = 6, 7 below), 2-9 and 10-11 (z = 0, 1 above).
+    static void buildRowMasks(const LeafBits* b0, const LeafBits* b1, const LeafBits* b2, int lx,
+        int ry, std::uint32_t* row)
+    {
+#if defined(__SSE2__) && defined(__x86_64__)
+        const __m128i zero = _mm_setzero_si128(), three = _mm_set1_epi16(3);
+        auto lanes = [&](std::uint64_t w) {
+            return _mm_unpacklo_epi8(_mm_cvtsi64_si128(static_cast<long long>(w)), zero);
+        };
+        auto combine = [&](__m128i z0, __m128i z1, __m128i z2) {
+            return _mm_or_si128(_mm_or_si128(_mm_srli_epi16(z0, 6), _mm_slli_epi16(z1, 2)),
+                _mm_slli_epi16(_mm_and_si128(z2, three), 10));
+        };
+        const __m128i below = combine(lanes(b0->below[lx]), lanes(b1->below[lx]), lanes(b2->below[lx]));
+        const __m128i active = combine(lanes(b0->active[lx]), lanes(b1->active[lx]), lanes(b2->active[lx]));
+        const __m128i lo = _mm_unpacklo_epi16(below, active); // y = 0 .. 3
+        const __m128i hi = _mm_unpackhi_epi16(below, active); // y = 4 .. 7
+        if (ry == 0) {
+            _mm_storel_epi64(reinterpret_cast<__m128i*>(row), _mm_srli_si128(hi, 8)); // y = 6, 7
+        } else if (ry == 1) {
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(row + 2), lo);
+            _mm_storeu_si128(reinterpret_cast<__m128i*>(row + 6), hi);
+        } else {
+            _mm_storel_epi64(reinterpret_cast<__m128i*>(row + 10), lo); // y = 0, 1
+        }
+#else
+        const int y0 = ry == 0 ? 6 : 0, y1 = ry == 2 ? 2 : 8;
+        const LeafBits* reg[3] = {b0, b1, b2};
+        for (int ly = y0; ly < y1; ++ly) {
+            std::uint32_t r = 0;
+            for (int rz = 0; rz < 3; ++rz) {
+                const std::uint32_t b = std::uint32_t(reg[rz]->below[lx] >> (ly * 8)) & 0xFF;
+                const std::uint32_t a = std::uint32_t(reg[rz]->active[lx] >> (ly * 8)) & 0xFF;
+                const std::uint32_t both = b | a << 16;
+                if (rz == 0) r |= (both >> 6) & 0x30003u;
+                else if (rz == 1) r |= both << 2;
+                else r |= (both & 0x30003u) << 10;
+            }
+            row[(ry - 1) * 8 + ly + 2] = r;
+        }
+#endif
+    }
+
+    /// Which anchors of each row could have a straddling cell: some sample they can read (in
+    /// the 3×3×3 samples around them, on either lattice) lies below and some does not. A row
+    /// without any is skipped; the test is exact for no cell and cheap for all of them.
+    void buildPossible(Scratch& s) const
+    {
+        // z: anchor bit j reads sample bits j .. j + 2; then y and x: three rows each.
+        alignas(16) std::uint32_t anyY[kExt][12], allY[kExt][12];
+#if defined(__SSE2__) && defined(__x86_64__)
+        const __m128i low12 = _mm_set1_epi32(0xFFF);
+        for (int wx = 0; wx < kExt; ++wx) {
+            alignas(16) std::uint32_t zAny[16] = {}, zAll[16] = {};
+            for (int q = 0; q < 3; ++q) {
+                __m128i a = _mm_setzero_si128(), b = _mm_set1_epi32(-1);
+                for (int l = 0; l < numLattices; ++l) {
+                    const __m128i r = _mm_and_si128(
+                        _mm_loadu_si128(reinterpret_cast<const __m128i*>(s.rows + l * kRows + wx * kExt + 4 * q)), low12);
+                    const __m128i r1 = _mm_srli_epi32(r, 1), r2 = _mm_srli_epi32(r, 2);
+                    a = _mm_or_si128(a, _mm_or_si128(r, _mm_or_si128(r1, r2)));
+                    b = _mm_and_si128(b, _mm_and_si128(r, _mm_and_si128(r1, r2)));
+                }
+                _mm_store_si128(reinterpret_cast<__m128i*>(zAny + 4 * q), a);
+                _mm_store_si128(reinterpret_cast<__m128i*>(zAll + 4 * q), b);
+            }
+            for (int q = 0; q < 3; ++q) { // anchor y = ay - 1 reads window rows ay .. ay + 2
+                const std::uint32_t* za = zAny + 4 * q;
+                const std::uint32_t* zb = zAll + 4 * q;
+                auto ld = [](const std::uint32_t* p) { return _mm_loadu_si128(reinterpret_cast<const __m128i*>(p)); };
+                _mm_store_si128(reinterpret_cast<__m128i*>(&anyY[wx][4 * q]),
+                    _mm_or_si128(ld(za), _mm_or_si128(ld(za + 1), ld(za + 2))));
+                _mm_store_si128(reinterpret_cast<__m128i*>(&allY[wx][4 * q]),
+                    _mm_and_si128(ld(zb), _mm_and_si128(ld(zb + 1), ld(zb + 2))));
+            }
+        }
+        const __m128i anchors = _mm_set1_epi32(int(kAnchorBits));
+        for (int ax = 0; ax < 10; ++ax) {
+            for (int q = 0; q < 3; ++q) {
+                auto ld = [&](std::uint32_t (*m)[12], int x) {
+                    return _mm_load_si128(reinterpret_cast<const __m128i*>(&m[x][4 * q]));
+                };
+                const __m128i a = _mm_or_si128(ld(anyY, ax), _mm_or_si128(ld(anyY, ax + 1), ld(anyY, ax + 2)));
+                const __m128i b = _mm_and_si128(ld(allY, ax), _mm_and_si128(ld(allY, ax + 1), ld(allY, ax + 2)));
+                _mm_storeu_si128(reinterpret_cast<__m128i*>(s.possible + ax * 12 + 4 * q),
+                    _mm_and_si128(_mm_andnot_si128(b, a), anchors));
+            }
+        }
+#else
+        for (int wx = 0; wx < kExt; ++wx) {
+            std::uint32_t zAny[16] = {}, zAll[16] = {};
+            for (int wy = 0; wy < kExt; ++wy) {
+                std::uint32_t a = 0, b = ~0u;
+                for (int l = 0; l < numLattices; ++l) {
+                    const std::uint32_t r = s.rows[l * kRows + wx * kExt + wy] & 0xFFF;
+                    a |= r | r >> 1 | r >> 2;
+                    b &= r & r >> 1 & r >> 2;
+                }
+                zAny[wy] = a;
+                zAll[wy] = b;
+            }
+            for (int ay = 0; ay < 12; ++ay) { // anchor y = ay - 1 reads window rows ay .. ay + 2
+                anyY[wx][ay] = zAny[ay] | zAny[ay + 1] | zAny[ay + 2];
+                allY[wx][ay] = zAll[ay] & zAll[ay + 1] & zAll[ay + 2];
+            }
+        }
+        for (int ax = 0; ax < 10; ++ax) {
+            for (int ay = 0; ay < 12; ++ay) {
+                const std::uint32_t a = anyY[ax][ay] | anyY[ax + 1][ay] | anyY[ax + 2][ay];
+                const std::uint32_t b = allY[ax][ay] & allY[ax + 1][ay] & allY[ax + 2][ay];
+                s.possible[ax * 12 + ay] = a & ~b & kAnchorBits;
+            }
+        }
+#endif
+    }
+
+    /// Value of the sample of lattice @a l at block coordinates (x, y, z), each in [-8, 15].
+    float value(const Scratch& s, int l, int x, int y, int z) const
+    {
+        return s.regions[l][Scan::regionOf(x, y, z)].value((x & 7) << 6 | (y & 7) << 3 | (z & 7));
+    }
+
+    template<int NV>
+    void classify(const Scratch& s, const FastCell& cell, int rowBase, RowCase& rc) const
+    {
+        std::uint32_t any = 0, all = kAnchorBits, anyOn = 0, allOn = kAnchorBits, primaryOn = kAnchorBits;
+        for (int i = 0; i < NV; ++i) {
+            const std::uint32_t r = s.rows[rowBase + cell.rowOff[i]] >> cell.shift[i];
+            const std::uint32_t b = r & 0xFFFF, a = r >> 16;
+            rc.bits[i] = b;
+            any |= b;
+            all &= b;
+            anyOn |= a;
+            allOn &= a;
+            if (cell.primaryVertices >> i & 1) primaryOn &= a;
+        }
+        std::uint32_t meshed = 0;
+        switch (boundary) {
+        case Boundary::Active: meshed = anyOn; break;
+        case Boundary::AllActive: meshed = allOn; break;
+        case Boundary::AllPrimaryActive: meshed = primaryOn; break;
+        }
+        rc.meshed = meshed & kAnchorBits;
+        rc.straddle = any & ~all & rc.meshed;
+    }
+
+    template<int NV>
+    std::uint32_t meshedOnly(const Scratch& s, const FastCell& cell, int rowBase) const
+    {
+        std::uint32_t anyOn = 0, allOn = kAnchorBits, primaryOn = kAnchorBits;
+        for (int i = 0; i < NV; ++i) {
+            const std::uint32_t a = (s.rows[rowBase + cell.rowOff[i]] >> cell.shift[i]) >> 16;
+            anyOn |= a;
+            allOn &= a;
+            if (cell.primaryVertices >> i & 1) primaryOn &= a;
+        }
+        switch (boundary) {
+        case Boundary::Active: return anyOn & kAnchorBits;
+        case Boundary::AllActive: return allOn & kAnchorBits;
+        case Boundary::AllPrimaryActive: return primaryOn & kAnchorBits;
+        }
+        return 0;
+    }
+
+    template<int NV>
+    unsigned caseIndex(const Scratch& s, const FastCell& cell, const RowCase& rc, int j, int ax,
+        int ay, bool withCentre) const
+    {
+        unsigned k = 0;
+        for (int i = 0; i < NV; ++i) k |= ((rc.bits[i] >> j) & 1u) << i;
+        if (cell.centre && withCentre) {
+            // The same sum, in the same order, as the sweep.
+            double sum = 0.0;
+            const int az = j - 1;
+            for (int i = 0; i < NV; ++i) {
+                const Coord& o = cell.offset[i];
+                sum += value(s, cell.lattice[i], ax + o.x(), ay + o.y(), az + o.z());
+            }
+            if (sum / NV < iso) k |= 1u << NV;
+        }
+        return k;
+    }
+
+    void resolve(Scratch& s, size_t o, Accessor* acc) const
+    {
+        scan.regions(ownerCandidate[o], blockOrigin(ownerKeys[o]), acc, s.regions);
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Pass 2: count triangles and mark the owned edges that visited blocks' cells use.
+
+    template<int NV>
+    void count(size_t o, Accessor* acc)
+    {
+        Scratch& s = local();
+        resolve(s, o, acc);
+        buildMasks(s);
+        buildPossible(s);
+        bool nbVisited[27];
+        for (int d = 0; d < 27; ++d) {
+            const std::int32_t n = neighbour(o, d);
+            nbVisited[d] = n >= 0 && ownerVisited[size_t(n)];
+        }
+        std::fill(std::begin(s.owned), std::end(s.owned), 0ull);
+        std::uint64_t tris = 0, visitedCells = 0, intersected = 0;
+        std::uint32_t foreign = 0;
+        RowCase rc;
+        for (int ax = -1; ax <= kBlock; ++ax) {
+            const int sx = side(ax);
+            for (int ay = -1; ay <= kBlock; ++ay) {
+                const int sy = side(ay);
+                const std::uint32_t allowed = (nbVisited[direction(sx, sy, -1)] ? 1u : 0u) |
+                                              (nbVisited[direction(sx, sy, 0)] ? kInteriorBits : 0u) |
+                                              (nbVisited[direction(sx, sy, 1)] ? 0x200u : 0u);
+                if (!allowed) continue;
+                const bool selfRow = sx == 0 && sy == 0;
+                const int rowBase = (ax + 2) * kExt + (ay + 2);
+                const std::uint32_t possible = s.possible[(ax + 1) * 12 + (ay + 1)] & allowed;
+                if (!possible) {
+                    if (selfRow && countVisited) {
+                        for (const FastCell& cell : cells) {
+                            visitedCells += std::uint64_t(
+                                popcount(meshedOnly<NV>(s, cell, rowBase) & allowed & kInteriorBits));
+                        }
+                    }
+                    continue;
+                }
+                for (const FastCell& cell : cells) {
+                    // Anchors outside the block matter only through edges the block owns.
+                    const std::uint32_t rel = cell.relevant(sx, sy);
+                    const std::uint32_t relLo = rel & cell.sideEdges[2][0], relHi = rel & cell.sideEdges[2][1];
+                    const std::uint32_t cellAllowed =
+                        allowed & ((rel ? kInteriorBits : 0u) | (relLo ? 1u : 0u) | (relHi ? 0x200u : 0u));
+                    if (!cellAllowed) continue;
+                    if (!(selfRow && countVisited) && !(possible & cellAllowed)) continue;
+                    classify<NV>(s, cell, rowBase, rc);
+                    std::uint32_t str = rc.straddle & cellAllowed;
+                    if (selfRow) {
+                        visitedCells += std::uint64_t(popcount(rc.meshed & allowed & kInteriorBits));
+                        intersected += std::uint64_t(popcount(rc.straddle & allowed & kInteriorBits));
+                    }
+                    while (str) {
+                        const int j = lowestBit(str);
+                        str &= str - 1;
+                        const bool self = selfRow && (kInteriorBits >> j & 1);
+                        const unsigned k =
+                            caseIndex<NV>(s, cell, rc, j, ax, ay, self || cell.centreChangesEdges);
+                        if (self) tris += std::uint64_t(cell.table->triangleCount(int(k)));
+                        std::uint32_t used = cell.usedEdges[k] & (j == 0 ? relLo : (j == 9 ? relHi : rel));
+                        const int az = j - 1;
+                        while (used) {
+                            const FastEdge& e = cell.edges[size_t(lowestBit(used))];
+                            used &= used - 1;
+                            const int kx = ax + e.ox, ky = ay + e.oy, kz = az + e.oz;
+                            if (inBlock(kx, ky, kz)) {
+                                const int id = ownedId(kx, ky, kz, e.slot);
+                                s.owned[id >> 6] |= 1ull << (id & 63);
+                            } else if (self) {
+                                foreign |= 1u << direction(side(kx), side(ky), side(kz));
+                            }
+                        }
+                    }
+                }
+            }
+        }
+        s.ids.clear();
+        std::uint16_t* rowOffset = owners.rowOffset.data() + o * 65;
+        std::fill(rowOffset, rowOffset + 65, std::uint16_t(0));
+        for (int w = 0; w < kOwnedIds / 64; ++w) {
+            std::uint64_t bits = s.owned[w];
+            while (bits) {
+                const int id = w * 64 + __builtin_ctzll(bits);
+                bits &= bits - 1;
+                s.ids.push_back(std::uint16_t(id));
+                ++rowOffset[id / kRowIds + 1];
+            }
+        }
+        for (int r = 0; r < 64; ++r) rowOffset[r + 1] = std::uint16_t(rowOffset[r + 1] + rowOffset[r]);
+        owners.ids[o] = pools.local().store(s.ids);
+        owners.triangles[o] = std::uint32_t(tris);
+        owners.foreignDirections[o] = foreign;
+        owners.cellsVisited[o] = std::uint32_t(visitedCells);
+        owners.cellsIntersected[o] = std::uint32_t(intersected);
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Pass 3: number the points. Rows are ordered (block x, x, block y, y, block z).
+
+    std::uint64_t number()
+    {
+        const size_t n = ownerKeys.size();
+        std::vector<size_t> slabBegin;
+        for (size_t o = 0; o < n; ++o) {
+            if (o == 0 || (ownerKeys[o] >> 42) != (ownerKeys[o - 1] >> 42)) slabBegin.push_back(o);
+        }
+        slabBegin.push_back(n);
+        const size_t slabs = slabBegin.size() - 1;
+        std::vector<std::uint64_t> slabStart(slabs + 1, 0);
+        for (size_t k = 0; k < slabs; ++k) {
+            std::uint64_t total = 0;
+            for (size_t o = slabBegin[k]; o < slabBegin[k + 1]; ++o) total += owners.rows(o)[64];
+            slabStart[k + 1] = slabStart[k] + total;
+        }
+        if (slabStart[slabs] > std::numeric_limits<openvdb::Index32>::max()) {
+            OPENVDB_THROW(openvdb::ValueError, "the mesh has more points than 32-bit indices can address");
+        }
+        tbb::parallel_for(size_t(0), slabs, [&](size_t k) {
+            // Columns: the owners of one slab with the same block y (contiguous, by block z).
+            std::vector<size_t> colBegin;
+            for (size_t o = slabBegin[k]; o < slabBegin[k + 1]; ++o) {
+                if (o == slabBegin[k] || (ownerKeys[o] >> 21) != (ownerKeys[o - 1] >> 21)) colBegin.push_back(o);
+            }
+            colBegin.push_back(slabBegin[k + 1]);
+            std::uint64_t next = slabStart[k];
+            for (int x = 0; x < kBlock; ++x) {
+                for (size_t c = 0; c + 1 < colBegin.size(); ++c) {
+                    for (int y = 0; y < kBlock; ++y) {
+                        const int row = x * kBlock + y;
+                        for (size_t o = colBegin[c]; o < colBegin[c + 1]; ++o) {
+                            const std::uint16_t* ro = owners.rows(o);
+                            owners.rowStart[o * 64 + size_t(row)] = std::uint32_t(next);
+                            next += std::uint64_t(ro[row + 1] - ro[row]);
+                        }
+                    }
+                }
+            }
+        });
+        return slabStart[slabs];
+    }
+
+    // -----------------------------------------------------------------------------------------
+    // Pass 4: write points and triangles.
+
+    std::uint32_t ownedGlobal(size_t o, int id) const
+    {
+        const int row = id / kRowIds;
+        const std::uint16_t* ro = owners.rows(o);
+        const std::uint16_t* b = owners.ids[o] + ro[row];
+        const std::uint16_t* e = owners.ids[o] + ro[row + 1];
+        const std::uint16_t* p = std::lower_bound(b, e, std::uint16_t(id));
+        return owners.rowStart[o * 64 + size_t(row)] + std::uint32_t(p - b);
+    }
+
+    template<int NV>
+    void generate(size_t o, Accessor* acc, PolygonMesh& mesh, size_t triBase)
+    {
+        Scratch& s = local();
+        resolve(s, o, acc);
+        const Coord origin = blockOrigin(ownerKeys[o]);
+        if (++s.stamp == 0) {
+            std::fill(std::begin(s.nearStamp), std::end(s.nearStamp), 0u);
+            s.stamp = 1;
+        }
+        // Points of the owned edges, interpolated from the canonical end so that they are the
+        // same bits whichever cell asked for them.
+        const std::uint16_t* ids = owners.ids[o];
+        const std::uint16_t* ro = owners.rows(o);
+        const std::uint32_t* rs = owners.rowStart.data() + o * 64;
+        for (int r = 0; r < 64; ++r) {
+            for (int i = ro[r]; i < ro[r + 1]; ++i) {
+                const int id = ids[size_t(i)];
+                const std::uint32_t g = rs[r] + std::uint32_t(i - ro[r]);
+                s.ownGlobal[id] = g;
+                const int slot = id % kSlots, t = id / kSlots;
+                const int kx = t >> 6, ky = (t >> 3) & 7, kz = t & 7;
+                int la, lb, bx = kx, by = ky, bz = kz;
+                if (slot < 6) {
+                    la = lb = slot < 3 ? 0 : 1;
+                    const int axis = slot % 3;
+                    (axis == 0 ? bx : (axis == 1 ? by : bz)) += 1;
+                } else {
+                    la = 0;
+                    lb = 1;
+                    const int d = slot - 6;
+                    bx -= d & 1;
+                    by -= (d >> 1) & 1;
+                    bz -= (d >> 2) & 1;
+                }
+                const float va = value(s, la, kx, ky, kz), vb = value(s, lb, bx, by, bz);
+                const double tpar = (iso - double(va)) / (double(vb) - double(va));
+                const double ha = la ? 0.5 : 0.0, hb = lb ? 0.5 : 0.0;
+                const Vec3d pa(origin.x() + kx + ha, origin.y() + ky + ha, origin.z() + kz + ha);
+                const Vec3d pb(origin.x() + bx + hb, origin.y() + by + hb, origin.z() + bz + hb);
+                const Vec3d p = xform.indexToWorld(pa + tpar * (pb - pa));
+                mesh.points[g] = openvdb::Vec3s(float(p.x()), float(p.y()), float(p.z()));
+            }
+        }
+        if (!ownerVisited[o]) return; // a block that only owns points of its neighbours
+        buildMasks(s);
+        buildPossible(s);
+        auto corner = [&](int kx, int ky, int kz, int slot) -> std::uint32_t {
+            if (inBlock(kx, ky, kz)) return s.ownGlobal[ownedId(kx, ky, kz, slot)];
+            const int near = nearId(kx, ky, kz, slot);
+            if (s.nearStamp[near] == s.stamp) return s.nearGlobal[near];
+            const int dx = side(kx), dy = side(ky), dz = side(kz);
+            const std::uint32_t g = ownedGlobal(size_t(neighbour(o, direction(dx, dy, dz))),
+                ownedId(kx - dx * kBlock, ky - dy * kBlock, kz - dz * kBlock, slot));
+            s.nearStamp[near] = s.stamp;
+            s.nearGlobal[near] = g;
+            return g;
+        };
+        // Triangles, in the order of anchors (x, y, z), then cells, then the table.
+        openvdb::Vec3I* out = mesh.triangles.data() + triBase;
+        RowCase rc[kMaxCells];
+        const size_t nc = cells.size();
+        for (int ax = 0; ax < kBlock; ++ax) {
+            for (int ay = 0; ay < kBlock; ++ay) {
+                if (!(s.possible[(ax + 1) * 12 + (ay + 1)] & kInteriorBits)) continue;
+                const int rowBase = (ax + 2) * kExt + (ay + 2);
+                std::uint32_t any = 0;
+                for (size_t c = 0; c < nc; ++c) {
+                    classify<NV>(s, cells[c], rowBase, rc[c]);
+                    rc[c].straddle &= kInteriorBits;
+                    any |= rc[c].straddle;
+                }
+                while (any) {
+                    const int j = lowestBit(any);
+                    any &= any - 1;
+                    const int az = j - 1;
+                    for (size_t c = 0; c < nc; ++c) {
+                        if (!(rc[c].straddle >> j & 1)) continue;
+                        const FastCell& cell = cells[c];
+                        const unsigned k = caseIndex<NV>(s, cell, rc[c], j, ax, ay, true);
+                        const CaseTable& table = *cell.table;
+                        for (std::uint32_t t = table.caseOffsets[k]; t < table.caseOffsets[k + 1]; ++t) {
+                            std::uint32_t v[3];
+                            for (int q = 0; q < 3; ++q) {
+                                const FastEdge& e = cell.edges[table.triangles[t][q]];
+                                v[q] = corner(ax + e.ox, ay + e.oy, az + e.oz, e.slot);
+                            }
+                            // Tables wind towards the above side; volumeToMesh winds the
+                            // other way, and we follow volumeToMesh.
+                            *out++ = openvdb::Vec3I(v[0], v[2], v[1]);
+                        }
+                    }
+                }
+            }
+        }
+    }
+
+    // -----------------------------------------------------------------------------------------
+
+    void setOwners(std::vector<BlockKey> keys, std::vector<std::int64_t> candidate,
+        std::vector<std::uint8_t> visited, bool allCandidates)
+    {
+        ownerKeys = std::move(keys);
+        ownerCandidate = std::move(candidate);
+        ownerVisited = std::move(visited);
+        ownerNb.clear();
+        ownerOfCandidate.clear();
+        if (allCandidates) {
+            ownerOfCandidate.assign(scan.size(), -1);
+            for (size_t o = 0; o < ownerKeys.size(); ++o) {
+                ownerOfCandidate[size_t(ownerCandidate[o])] = std::int32_t(o);
+            }
+        } else {
+            ownerNb = neighbourTable(ownerKeys);
+        }
+        owners.resize(ownerKeys.size(), purpose);
+    }
+
+    template<typename Fn>
+    void forEachOwner(Fn&& fn)
+    {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, ownerKeys.size(), 8),
+            [&](const tbb::blocked_range<size_t>& r) {
+                Accessor acc[2] = {Accessor(*scan.trees[0]), Accessor(*scan.trees[numLattices - 1])};
+                for (size_t o = r.begin(); o < r.end(); ++o) fn(o, acc);
+                progress->advance(r.size());
+            });
+    }
+
+    std::uint64_t* passes = nullptr; ///< the caller's cellPassCounter()
+    Progress* progress = nullptr;    ///< the call's: count is its stage [0.1, 0.55], generate [0.55, 1]
+    std::string purpose;             ///< for refusals: "meshing with ... at isovalue ..."
+
+    void countAll()
+    {
+        ++*passes;
+        progress->beginStage(0.1, 0.55, ownerKeys.size());
+        switch (cells.front().nv) {
+        case 4: forEachOwner([&](size_t o, Accessor* acc) { count<4>(o, acc); }); break;
+        case 6: forEachOwner([&](size_t o, Accessor* acc) { count<6>(o, acc); }); break;
+        case 8: forEachOwner([&](size_t o, Accessor* acc) { count<8>(o, acc); }); break;
+        default: OPENVDB_THROW(openvdb::ValueError, "unsupported cell size");
+        }
+    }
+
+    void generateAll(PolygonMesh& mesh, const std::vector<size_t>& triBase)
+    {
+        ++*passes;
+        progress->beginStage(0.55, 1.0, ownerKeys.size());
+        auto run = [&](auto nvTag) {
+            constexpr int NV = decltype(nvTag)::value;
+            forEachOwner([&](size_t o, Accessor* acc) {
+                if (ownerVisited[o] || owners.rows(o)[64] > 0) generate<NV>(o, acc, mesh, triBase[o]);
+            });
+        };
+        switch (cells.front().nv) {
+        case 4: run(std::integral_constant<int, 4>()); break;
+        case 6: run(std::integral_constant<int, 6>()); break;
+        case 8: run(std::integral_constant<int, 8>()); break;
+        default: OPENVDB_THROW(openvdb::ValueError, "unsupported cell size");
+        }
+    }
+
+    /// Blocks that own corners of visited blocks' triangles but are no owners yet. Such a block
+    /// is never visited itself; it appears only where one lattice holds an active tile and the
+    /// other differs in the tile's interior.
+    std::vector<BlockKey> missingOwners() const
+    {
+        std::vector<BlockKey> missing;
+        for (size_t o = 0; o < ownerKeys.size(); ++o) {
+            std::uint32_t f = owners.foreignDirections[o];
+            while (f) {
+                const int d = lowestBit(f);
+                f &= f - 1;
+                if (neighbour(o, d) < 0) missing.push_back(ownerKeys[o] + directionOffset(d));
+            }
+        }
+        std::sort(missing.begin(), missing.end());
+        missing.erase(std::unique(missing.begin(), missing.end()), missing.end());
+        return missing;
+    }
+};
+
+template<typename TreeT>
+ExtractionResult extractImpl(const TreeT& primaryTree, const TreeT* secondaryTree,
+    const openvdb::math::Transform& xform, double iso, Method method, const ExtractionOptions& options)
+{
+    if (!std::isfinite(iso)) {
+        OPENVDB_THROW(openvdb::ValueError, "the isovalue must be finite");
+    }
+    const MethodCells& mc = methodCells(method);
+    const std::vector<FastCell> cells = prepareFastCells(mc);
+    using Accessor = typename BlockScan<TreeT>::Accessor;
+
+    ExtractionResult result;
+    PolygonMesh& mesh = result.mesh;
+    ExtractionStats& st = result.stats;
+    std::uint64_t* passes = &cellPassCounter(); // the caller's, whichever thread runs the passes
+    auto run = [&] {
+        std::ostringstream purpose;
+        purpose << "meshing with " << methodName(method) << " at isovalue " << iso;
+        Progress progress(options.interrupter, purpose.str().c_str());
+        const BlockScan<TreeT> scan(primaryTree, secondaryTree, &iso, purpose.str(), progress, 0.0, 0.1);
+        const size_t nc = scan.size();
+
+        // Pass 1 (end): which candidates are visited.
+        std::vector<std::uint8_t> visited(nc, 0);
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, nc, 256), [&](const tbb::blocked_range<size_t>& r) {
+            Accessor acc[2] = {Accessor(primaryTree), Accessor(secondaryTree ? *secondaryTree : primaryTree)};
+            for (size_t c = r.begin(); c < r.end(); ++c) {
+                visited[c] = scan.neighbourhoodRange(c, acc).straddles(iso) ? 1 : 0;
+            }
+        });
+        std::vector<BlockKey> keys;
+        std::vector<std::int64_t> cand;
+        for (size_t c = 0; c < nc; ++c) {
+            if (!visited[c]) continue;
+            keys.push_back(scan.keys[c]);
+            cand.push_back(std::int64_t(c));
+        }
+        st.blocksVisited = keys.size();
+        st.blocksSkipped = nc - keys.size();
+
+        Extractor<TreeT> ex(scan, xform, iso, options.boundary, cells);
+        ex.countVisited = options.countVisitedCells;
+        ex.passes = passes;
+        ex.progress = &progress;
+        ex.purpose = purpose.str();
+        ex.setOwners(keys, cand, std::vector<std::uint8_t>(keys.size(), 1), true);
+        ex.countAll();
+        const std::vector<BlockKey> missing = ex.missingOwners();
+        if (!missing.empty()) {
+            // Rare: add the missing owners in sorted order and count again.
+            std::vector<BlockKey> all;
+            std::vector<std::int64_t> allCand;
+            std::vector<std::uint8_t> allVisited;
+            size_t i = 0, j = 0;
+            while (i < keys.size() || j < missing.size()) {
+                if (j == missing.size() || (i < keys.size() && keys[i] < missing[j])) {
+                    all.push_back(keys[i]);
+                    allCand.push_back(cand[i]);
+                    allVisited.push_back(1);
+                    ++i;
+                } else {
+                    all.push_back(missing[j]);
+                    const auto it = std::lower_bound(scan.keys.begin(), scan.keys.end(), missing[j]);
+                    allCand.push_back(it != scan.keys.end() && *it == missing[j]
+                                          ? std::int64_t(it - scan.keys.begin()) : -1);
+                    allVisited.push_back(0);
+                    ++j;
+                }
+            }
+            ex.setOwners(std::move(all), std::move(allCand), std::move(allVisited), false);
+            ex.countAll();
+        }
+
+        const size_t no = ex.ownerKeys.size();
+        std::vector<size_t> triBase(no + 1, 0);
+        for (size_t o = 0; o < no; ++o) {
+            triBase[o + 1] = triBase[o] + ex.owners.triangles[o];
+            st.cellsVisited += ex.owners.cellsVisited[o];
+            st.cellsIntersected += ex.owners.cellsIntersected[o];
+        }
+        // The counts are exact: check the mesh against the memory bound before allocating it.
+        std::uint64_t points = 0;
+        for (size_t o = 0; o < no; ++o) points += ex.owners.rows(o)[64];
+        {
+            const std::uint64_t bytes = saturatingAdd(saturatingMul(triBase.back(), sizeof(openvdb::Vec3I)),
+                saturatingMul(points, sizeof(openvdb::Vec3s)));
+            if (bytes > 0) {
+                std::ostringstream what;
+                what << purpose.str() << " (" << triBase.back() << " triangles, " << points << " points)";
+                checkAllocation(bytes, what.str());
+            }
+        }
+        // Zero-filling the output is serial; do the two arrays and the numbering side by side.
+        tbb::parallel_invoke([&] { resizeForWriting(mesh.triangles, triBase.back()); },
+            [&] {
+                ex.number();
+                resizeForWriting(mesh.points, size_t(points));
+            });
+        progress.check();
+        ex.generateAll(mesh, triBase);
+        st.triangles = mesh.triangles.size();
+        st.points = mesh.points.size();
+    };
+    if (options.threads > 0) {
+        tbb::task_arena arena(options.threads);
+        arena.execute(run);
+    } else {
+        run();
+    }
+    return result;
+}
+
+} // namespace
+
+template<typename TreeT>
+ExtractionResult extractIsosurface(const BccGrid<TreeT>& grid, double isovalue, Method method,
+    const ExtractionOptions& options)
+{
+    if (!isBccMethod(method)) {
+        OPENVDB_THROW(openvdb::ValueError,
+            std::string("method '") + methodName(method) +
+                "' meshes Cartesian grids; a BCC volume takes mt, mo, mo3b, moavg, mmo or mmh");
+    }
+    const std::uint64_t passesBefore = cellPassCounter();
+    ExtractionResult result = extractImpl(grid.primary().tree(), &grid.secondary().tree(),
+        grid.primary().transform(), isovalue, method, options);
+    result.stats.cellPasses = cellPassCounter() - passesBefore;
+    return result;
+}
+
+template<typename GridT>
+ExtractionResult marchingCubes(const GridT& grid, double isovalue, const ExtractionOptions& options)
+{
+    const std::uint64_t passesBefore = cellPassCounter();
+    ExtractionResult result = extractImpl<typename GridT::TreeType>(
+        grid.tree(), nullptr, grid.transform(), isovalue, Method::MC, options);
+    result.stats.cellPasses = cellPassCounter() - passesBefore;
+    return result;
+}
+
+template ExtractionResult extractIsosurface(const BccGrid<openvdb::FloatTree>&, double, Method,
+    const ExtractionOptions&);
+template ExtractionResult extractIsosurface(const BccGrid<openvdb::DoubleTree>&, double, Method,
+    const ExtractionOptions&);
+template ExtractionResult marchingCubes(const openvdb::FloatGrid&, double, const ExtractionOptions&);
+template ExtractionResult marchingCubes(const openvdb::DoubleGrid&, double, const ExtractionOptions&);
+
+} // namespace bccvdb

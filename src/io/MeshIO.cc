@@ -1,0 +1,802 @@
+// MeshIO.cc: PLY / OBJ / STL writers (through AtomicFile) and PLY / OBJ readers.
+#include <bccvdb/io/MeshIO.h>
+
+#include <bccvdb/io/AtomicFile.h>
+
+#include <openvdb/Exceptions.h>
+
+#include <algorithm>
+#include <cctype>
+#include <cerrno>
+#include <charconv>
+#include <cmath>
+#include <cstring>
+#include <filesystem>
+#include <limits>
+#include <sstream>
+#include <string_view>
+#include <system_error>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace bccvdb {
+
+namespace {
+
+using openvdb::Vec3s;
+
+std::string lower(std::string s)
+{
+    std::transform(
+        s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
+    return s;
+}
+
+std::string errorText(int err)
+{
+    return std::error_code(err, std::generic_category()).message();
+}
+
+// ---------------------------------------------------------------- writing
+
+/// Accumulates output bytes and hands them to the AtomicFile in large blocks.
+class ByteSink
+{
+public:
+    explicit ByteSink(AtomicFile& file)
+        : mFile(file)
+    {
+        mBuf.reserve(kBlock + 256);
+    }
+    ~ByteSink() = default;
+    void put(const void* p, size_t n)
+    {
+        const char* c = static_cast<const char*>(p);
+        mBuf.insert(mBuf.end(), c, c + n);
+        if (mBuf.size() >= kBlock) flush();
+    }
+    void text(std::string_view s) { put(s.data(), s.size()); }
+    void u8(std::uint8_t v) { put(&v, 1); }
+    void u16(std::uint16_t v)
+    {
+        const unsigned char b[2] = {
+            static_cast<unsigned char>(v), static_cast<unsigned char>(v >> 8)};
+        put(b, 2);
+    }
+    void u32(std::uint32_t v)
+    {
+        unsigned char b[4];
+        for (int k = 0; k < 4; ++k)
+            b[k] = static_cast<unsigned char>(v >> (8 * k));
+        put(b, 4);
+    }
+    void f32(float f)
+    {
+        std::uint32_t u;
+        std::memcpy(&u, &f, 4);
+        u32(u);
+    }
+    /// Shortest decimal that reads back as the same float, then @a sep.
+    void number(float f, char sep)
+    {
+        char b[40];
+        auto r = std::to_chars(b, b + sizeof(b) - 1, f);
+        *r.ptr++ = sep;
+        put(b, size_t(r.ptr - b));
+    }
+    void integer(std::uint64_t v, char sep)
+    {
+        char b[32];
+        auto r = std::to_chars(b, b + sizeof(b) - 1, v);
+        *r.ptr++ = sep;
+        put(b, size_t(r.ptr - b));
+    }
+    void flush()
+    {
+        if (!mBuf.empty()) mFile.write(mBuf.data(), mBuf.size());
+        mBuf.clear();
+    }
+
+private:
+    static constexpr size_t kBlock = size_t(1) << 20;
+    AtomicFile& mFile;
+    std::vector<char> mBuf;
+};
+
+void validateMesh(
+    const std::string& path, const PolygonMesh& mesh, const std::vector<Vec3s>& normals)
+{
+    const size_t n = mesh.points.size();
+    if (!normals.empty() && normals.size() != n) {
+        OPENVDB_THROW(openvdb::ValueError, "cannot write mesh '" << path << "': " << normals.size()
+                                                                 << " normals given for " << n
+                                                                 << " points");
+    }
+    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+        for (int c = 0; c < 3; ++c) {
+            if (mesh.triangles[f][c] >= n) {
+                OPENVDB_THROW(openvdb::ValueError,
+                    "cannot write mesh '" << path << "': triangle " << f << " refers to point "
+                                          << mesh.triangles[f][c] << ", but there are " << n
+                                          << " points");
+            }
+        }
+    }
+    for (size_t f = 0; f < mesh.quads.size(); ++f) {
+        for (int c = 0; c < 4; ++c) {
+            if (mesh.quads[f][c] >= n) {
+                OPENVDB_THROW(openvdb::ValueError, "cannot write mesh '"
+                                                       << path << "': quad " << f
+                                                       << " refers to point " << mesh.quads[f][c]
+                                                       << ", but there are " << n << " points");
+            }
+        }
+    }
+}
+
+void writePly(ByteSink& out, const PolygonMesh& mesh, const std::vector<Vec3s>& normals,
+    bool binary, const std::string& path)
+{
+    if (mesh.points.size() > size_t(std::numeric_limits<std::int32_t>::max())) {
+        OPENVDB_THROW(openvdb::ValueError, "cannot write mesh '"
+                                               << path << "' as PLY: " << mesh.points.size()
+                                               << " points do not fit in int indices");
+    }
+    const bool withNormals = !normals.empty();
+    std::ostringstream h;
+    h << "ply\nformat " << (binary ? "binary_little_endian" : "ascii") << " 1.0\n"
+      << "comment written by bccvdb\n"
+      << "element vertex " << mesh.points.size() << "\n"
+      << "property float x\nproperty float y\nproperty float z\n";
+    if (withNormals) h << "property float nx\nproperty float ny\nproperty float nz\n";
+    h << "element face " << mesh.triangles.size() + mesh.quads.size() << "\n"
+      << "property list uchar int vertex_indices\nend_header\n";
+    out.text(h.str());
+    for (size_t i = 0; i < mesh.points.size(); ++i) {
+        const Vec3s& p = mesh.points[i];
+        if (binary) {
+            for (int a = 0; a < 3; ++a)
+                out.f32(p[a]);
+            if (withNormals)
+                for (int a = 0; a < 3; ++a)
+                    out.f32(normals[i][a]);
+        } else {
+            out.number(p[0], ' ');
+            out.number(p[1], ' ');
+            out.number(p[2], withNormals ? ' ' : '\n');
+            if (withNormals) {
+                out.number(normals[i][0], ' ');
+                out.number(normals[i][1], ' ');
+                out.number(normals[i][2], '\n');
+            }
+        }
+    }
+    auto face = [&](const auto& f, int corners) {
+        if (binary) {
+            out.u8(std::uint8_t(corners));
+            for (int c = 0; c < corners; ++c)
+                out.u32(f[c]);
+        } else {
+            out.integer(std::uint64_t(corners), ' ');
+            for (int c = 0; c < corners; ++c)
+                out.integer(f[c], c + 1 < corners ? ' ' : '\n');
+        }
+    };
+    for (const auto& t : mesh.triangles)
+        face(t, 3);
+    for (const auto& q : mesh.quads)
+        face(q, 4);
+}
+
+void writeObj(ByteSink& out, const PolygonMesh& mesh, const std::vector<Vec3s>& normals)
+{
+    out.text("# written by bccvdb\n");
+    for (const Vec3s& p : mesh.points) {
+        out.text("v ");
+        out.number(p[0], ' ');
+        out.number(p[1], ' ');
+        out.number(p[2], '\n');
+    }
+    for (const Vec3s& n : normals) {
+        out.text("vn ");
+        out.number(n[0], ' ');
+        out.number(n[1], ' ');
+        out.number(n[2], '\n');
+    }
+    const bool withNormals = !normals.empty();
+    auto face = [&](const auto& f, int corners) {
+        out.text("f ");
+        for (int c = 0; c < corners; ++c) {
+            const std::uint64_t i = std::uint64_t(f[c]) + 1; // OBJ counts from 1
+            if (withNormals) {
+                out.integer(i, '/');
+                out.text("/");
+            }
+            out.integer(i, c + 1 < corners ? ' ' : '\n');
+        }
+    };
+    for (const auto& t : mesh.triangles)
+        face(t, 3);
+    for (const auto& q : mesh.quads)
+        face(q, 4);
+}
+
+void writeStl(ByteSink& out, const PolygonMesh& mesh, const std::string& path)
+{
+    const std::uint64_t count = mesh.triangleCount();
+    if (count > std::numeric_limits<std::uint32_t>::max()) {
+        OPENVDB_THROW(openvdb::ValueError, "cannot write mesh '"
+                                               << path << "' as STL: " << count
+                                               << " triangles exceed the format's 32-bit count");
+    }
+    // The header must not start with "solid", which marks ASCII STL.
+    char header[80];
+    std::memset(header, ' ', sizeof(header));
+    const char* tag = "binary STL written by bccvdb";
+    std::memcpy(header, tag, std::strlen(tag));
+    out.put(header, sizeof(header));
+    out.u32(std::uint32_t(count));
+    auto tri = [&](openvdb::Index a, openvdb::Index b, openvdb::Index c) {
+        const Vec3s& pa = mesh.points[a];
+        const Vec3s& pb = mesh.points[b];
+        const Vec3s& pc = mesh.points[c];
+        // In double: the squared length of a float cross product overflows for large meshes.
+        const openvdb::Vec3d e1 = openvdb::Vec3d(pb) - openvdb::Vec3d(pa);
+        const openvdb::Vec3d e2 = openvdb::Vec3d(pc) - openvdb::Vec3d(pa);
+        openvdb::Vec3d n = e1.cross(e2);
+        const double len = n.length();
+        n = len > 0.0 && std::isfinite(len) ? n / len : openvdb::Vec3d(0.0);
+        for (int k = 0; k < 3; ++k)
+            out.f32(float(n[k]));
+        for (const Vec3s* p : {&pa, &pb, &pc}) {
+            for (int k = 0; k < 3; ++k)
+                out.f32((*p)[k]);
+        }
+        out.u16(0);
+    };
+    for (const auto& t : mesh.triangles)
+        tri(t[0], t[1], t[2]);
+    for (const auto& q : mesh.quads) {
+        tri(q[0], q[1], q[2]);
+        tri(q[0], q[2], q[3]);
+    }
+}
+
+// ---------------------------------------------------------------- reading
+
+[[noreturn]] void bad(const std::string& path, const std::string& why)
+{
+    OPENVDB_THROW(openvdb::IoError, "cannot read mesh '" << path << "': " << why);
+}
+
+std::string readWholeFile(const std::string& path)
+{
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) bad(path, errorText(errno));
+    struct Closer {
+        int fd;
+        ~Closer() { ::close(fd); }
+    } closer{fd};
+    struct stat st;
+    if (::fstat(fd, &st) != 0) bad(path, errorText(errno));
+    if (S_ISDIR(st.st_mode)) bad(path, "it is a folder");
+    std::string data;
+    data.resize(size_t(st.st_size));
+    size_t done = 0;
+    while (done < data.size()) {
+        const ssize_t n = ::read(fd, data.data() + done, data.size() - done);
+        if (n < 0 && errno == EINTR) continue;
+        if (n < 0) bad(path, errorText(errno));
+        if (n == 0) break;
+        done += size_t(n);
+    }
+    data.resize(done);
+    return data;
+}
+
+/// Adds a face of @a n corners: a triangle, a quad, or a fan of triangles.
+void addFace(PolygonMesh& mesh, const std::vector<openvdb::Index>& c)
+{
+    if (c.size() == 3) {
+        mesh.triangles.emplace_back(c[0], c[1], c[2]);
+    } else if (c.size() == 4) {
+        mesh.quads.emplace_back(c[0], c[1], c[2], c[3]);
+    } else {
+        for (size_t k = 1; k + 1 < c.size(); ++k)
+            mesh.triangles.emplace_back(c[0], c[k], c[k + 1]);
+    }
+}
+
+void checkIndices(const std::string& path, const PolygonMesh& mesh)
+{
+    const size_t n = mesh.points.size();
+    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+        for (int c = 0; c < 3; ++c) {
+            if (mesh.triangles[f][c] >= n) {
+                bad(path, "a face refers to vertex " + std::to_string(mesh.triangles[f][c]) +
+                              ", but there are " + std::to_string(n) + " vertices");
+            }
+        }
+    }
+    for (size_t f = 0; f < mesh.quads.size(); ++f) {
+        for (int c = 0; c < 4; ++c) {
+            if (mesh.quads[f][c] >= n) {
+                bad(path, "a face refers to vertex " + std::to_string(mesh.quads[f][c]) +
+                              ", but there are " + std::to_string(n) + " vertices");
+            }
+        }
+    }
+}
+
+enum class PlyEncoding { Ascii, BinaryLE, BinaryBE };
+
+struct PlyType {
+    int bytes = 0;
+    bool isFloat = false;
+    bool isSigned = false;
+};
+
+bool plyType(const std::string& name, PlyType& t)
+{
+    static const struct {
+        const char* name;
+        PlyType type;
+    } table[] = {{"char", {1, false, true}}, {"int8", {1, false, true}},
+        {"uchar", {1, false, false}}, {"uint8", {1, false, false}}, {"short", {2, false, true}},
+        {"int16", {2, false, true}}, {"ushort", {2, false, false}}, {"uint16", {2, false, false}},
+        {"int", {4, false, true}}, {"int32", {4, false, true}}, {"uint", {4, false, false}},
+        {"uint32", {4, false, false}}, {"float", {4, true, true}}, {"float32", {4, true, true}},
+        {"double", {8, true, true}}, {"float64", {8, true, true}}};
+    for (const auto& e : table) {
+        if (name == e.name) {
+            t = e.type;
+            return true;
+        }
+    }
+    return false;
+}
+
+struct PlyProperty {
+    std::string name;
+    PlyType type;
+    bool isList = false;
+    PlyType countType;
+};
+
+struct PlyElement {
+    std::string name;
+    std::uint64_t count = 0;
+    std::vector<PlyProperty> props;
+};
+
+/// Reads the body of a PLY file value by value, in either encoding.
+class PlyBody
+{
+public:
+    PlyBody(const std::string& path, const std::string& data, size_t pos, PlyEncoding enc)
+        : mPath(path)
+        , mData(data)
+        , mPos(pos)
+        , mEnc(enc)
+    {
+    }
+    size_t remaining() const { return mData.size() - mPos; }
+
+    double read(const PlyType& t, const char* what)
+    {
+        if (mEnc == PlyEncoding::Ascii) return readAscii(what);
+        if (remaining() < size_t(t.bytes)) {
+            bad(mPath, std::string("the file ends early, in ") + what);
+        }
+        unsigned char b[8];
+        std::memcpy(b, mData.data() + mPos, size_t(t.bytes));
+        mPos += size_t(t.bytes);
+        if (mEnc == PlyEncoding::BinaryBE) std::reverse(b, b + t.bytes);
+        std::uint64_t u = 0;
+        for (int k = 0; k < t.bytes; ++k)
+            u |= std::uint64_t(b[k]) << (8 * k);
+        if (t.isFloat) {
+            if (t.bytes == 4) {
+                float f;
+                const std::uint32_t u32 = std::uint32_t(u);
+                std::memcpy(&f, &u32, 4);
+                return f;
+            }
+            double d;
+            std::memcpy(&d, &u, 8);
+            return d;
+        }
+        if (t.isSigned) {
+            const int shift = 64 - 8 * t.bytes;
+            return double(std::int64_t(u << shift) >> shift);
+        }
+        return double(u);
+    }
+
+private:
+    double readAscii(const char* what)
+    {
+        const char* p = mData.data() + mPos;
+        const char* end = mData.data() + mData.size();
+        while (p < end && std::isspace(static_cast<unsigned char>(*p)))
+            ++p;
+        if (p == end) bad(mPath, std::string("the file ends early, in ") + what);
+        if (*p == '+') ++p; // from_chars does not take a leading '+'
+        double v = 0.0;
+        const auto r = std::from_chars(p, end, v);
+        if (r.ec != std::errc() ||
+            (r.ptr < end && !std::isspace(static_cast<unsigned char>(*r.ptr)))) {
+            const char* e = p;
+            while (e < end && !std::isspace(static_cast<unsigned char>(*e)) && e - p < 40)
+                ++e;
+            bad(mPath,
+                std::string("bad number '") + std::string(p, size_t(e - p)) + "' in " + what);
+        }
+        mPos = size_t(r.ptr - mData.data());
+        return v;
+    }
+
+    const std::string& mPath;
+    const std::string& mData;
+    size_t mPos;
+    PlyEncoding mEnc;
+};
+
+PolygonMesh readPly(const std::string& path, const std::string& data, std::vector<Vec3s>* normals)
+{
+    // Header: lines up to and including "end_header".
+    size_t pos = 0;
+    std::vector<PlyElement> elements;
+    bool haveFormat = false;
+    PlyEncoding enc = PlyEncoding::Ascii;
+    int lineNo = 0;
+    bool ended = false;
+    while (pos < data.size()) {
+        size_t eol = data.find('\n', pos);
+        if (eol == std::string::npos) bad(path, "the header has no end_header line");
+        std::string line = data.substr(pos, eol - pos);
+        pos = eol + 1;
+        ++lineNo;
+        if (!line.empty() && line.back() == '\r') line.pop_back();
+        std::istringstream ls(line);
+        std::string key;
+        ls >> key;
+        auto headerError = [&](const std::string& why) {
+            bad(path, "header line " + std::to_string(lineNo) + " ('" + line + "'): " + why);
+        };
+        if (lineNo == 1) {
+            if (key != "ply") bad(path, "not a PLY file (no 'ply' first line)");
+            continue;
+        }
+        if (key.empty() || key == "comment" || key == "obj_info") continue;
+        if (key == "format") {
+            std::string f, version;
+            ls >> f >> version;
+            if (f == "ascii")
+                enc = PlyEncoding::Ascii;
+            else if (f == "binary_little_endian")
+                enc = PlyEncoding::BinaryLE;
+            else if (f == "binary_big_endian")
+                enc = PlyEncoding::BinaryBE;
+            else
+                headerError("unknown format '" + f + "'");
+            haveFormat = true;
+        } else if (key == "element") {
+            PlyElement e;
+            long long count = -1;
+            ls >> e.name >> count;
+            if (!ls || count < 0) headerError("expected 'element NAME COUNT'");
+            e.count = std::uint64_t(count);
+            elements.push_back(e);
+        } else if (key == "property") {
+            if (elements.empty()) headerError("a property before any element");
+            PlyProperty p;
+            std::string t;
+            ls >> t;
+            if (t == "list") {
+                std::string ct, it;
+                ls >> ct >> it >> p.name;
+                if (!plyType(ct, p.countType) || p.countType.isFloat || !plyType(it, p.type)) {
+                    headerError("bad list property types");
+                }
+                p.isList = true;
+            } else {
+                ls >> p.name;
+                if (!plyType(t, p.type)) headerError("unknown property type '" + t + "'");
+            }
+            if (p.name.empty()) headerError("a property without a name");
+            elements.back().props.push_back(p);
+        } else if (key == "end_header") {
+            ended = true;
+            break;
+        } else {
+            headerError("unknown keyword '" + key + "'");
+        }
+    }
+    if (!ended) bad(path, "the header has no end_header line");
+    if (!haveFormat) bad(path, "the header has no format line");
+
+    PolygonMesh mesh;
+    std::vector<Vec3s> norms;
+    bool haveNormals = false;
+    PlyBody body(path, data, pos, enc);
+    std::vector<openvdb::Index> corners;
+    for (const PlyElement& e : elements) {
+        const bool isVertex = e.name == "vertex";
+        const bool isFace = e.name == "face";
+        int xyz[3] = {-1, -1, -1}, nxyz[3] = {-1, -1, -1}, list = -1;
+        for (int i = 0; i < int(e.props.size()); ++i) {
+            const std::string& n = e.props[i].name;
+            if (isVertex && !e.props[i].isList) {
+                for (int a = 0; a < 3; ++a) {
+                    if (n == std::string(1, char('x' + a))) xyz[a] = i;
+                    if (n == std::string("n") + char('x' + a)) nxyz[a] = i;
+                }
+            }
+            if (isFace && e.props[i].isList && (n == "vertex_indices" || n == "vertex_index"))
+                list = i;
+        }
+        if (isVertex && (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0)) {
+            bad(path, "element vertex lacks one of the properties x, y, z");
+        }
+        if (isFace && list < 0) bad(path, "element face has no list property vertex_indices");
+        const bool withNormals = isVertex && nxyz[0] >= 0 && nxyz[1] >= 0 && nxyz[2] >= 0;
+        // Every item takes at least one byte (binary) or two characters (ASCII): a count beyond
+        // that is a damaged header, not a reason to allocate.
+        if (!e.props.empty() && e.count > body.remaining()) {
+            bad(path, "element " + e.name + " announces " + std::to_string(e.count) +
+                          " items, more than the file can hold");
+        }
+        if (isVertex) {
+            mesh.points.reserve(size_t(e.count));
+            if (withNormals) norms.reserve(size_t(e.count));
+            haveNormals = withNormals;
+        }
+        const std::string what = "element " + e.name;
+        std::vector<double> vals(e.props.size());
+        for (std::uint64_t item = 0; item < e.count; ++item) {
+            for (size_t i = 0; i < e.props.size(); ++i) {
+                const PlyProperty& p = e.props[i];
+                if (!p.isList) {
+                    vals[i] = body.read(p.type, what.c_str());
+                    continue;
+                }
+                const double n = body.read(p.countType, what.c_str());
+                if (n < 0 || n != std::floor(n) || n > double(body.remaining())) {
+                    bad(path, what + " item " + std::to_string(item) + " has a list of " +
+                                  std::to_string(n) + " entries");
+                }
+                const bool keep = isFace && int(i) == list;
+                if (keep) corners.clear();
+                for (std::uint64_t k = 0; k < std::uint64_t(n); ++k) {
+                    const double v = body.read(p.type, what.c_str());
+                    if (keep) {
+                        if (v < 0 || v != std::floor(v) ||
+                            v > double(std::numeric_limits<openvdb::Index>::max())) {
+                            bad(path, "face " + std::to_string(item) + " has a bad vertex index " +
+                                          std::to_string(v));
+                        }
+                        corners.push_back(openvdb::Index(v));
+                    }
+                }
+                if (keep) {
+                    if (corners.size() < 3) {
+                        bad(path, "face " + std::to_string(item) + " has " +
+                                      std::to_string(corners.size()) + " corners");
+                    }
+                    addFace(mesh, corners);
+                }
+            }
+            if (isVertex) {
+                mesh.points.emplace_back(
+                    float(vals[xyz[0]]), float(vals[xyz[1]]), float(vals[xyz[2]]));
+                if (withNormals) {
+                    norms.emplace_back(
+                        float(vals[nxyz[0]]), float(vals[nxyz[1]]), float(vals[nxyz[2]]));
+                }
+            }
+        }
+    }
+    checkIndices(path, mesh);
+    if (normals) *normals = haveNormals ? std::move(norms) : std::vector<Vec3s>();
+    return mesh;
+}
+
+PolygonMesh readObj(const std::string& path, const std::string& data, std::vector<Vec3s>* normals)
+{
+    PolygonMesh mesh;
+    std::vector<Vec3s> vn;
+    std::vector<long long> normalOf; // per point: index into vn, or -1
+    bool anyNormalRef = false;
+    std::vector<openvdb::Index> corners;
+    size_t pos = 0;
+    int lineNo = 0;
+    while (pos < data.size()) {
+        size_t eol = data.find('\n', pos);
+        if (eol == std::string::npos) eol = data.size();
+        std::string_view line(data.data() + pos, eol - pos);
+        pos = eol + 1;
+        ++lineNo;
+        if (!line.empty() && line.back() == '\r') line.remove_suffix(1);
+        auto lineError = [&](const std::string& why) {
+            bad(path, "line " + std::to_string(lineNo) + ": " + why);
+        };
+        // Split into whitespace-separated tokens.
+        std::vector<std::string_view> tok;
+        for (size_t i = 0; i < line.size();) {
+            while (i < line.size() && std::isspace(static_cast<unsigned char>(line[i])))
+                ++i;
+            size_t j = i;
+            while (j < line.size() && !std::isspace(static_cast<unsigned char>(line[j])))
+                ++j;
+            if (j > i) tok.push_back(line.substr(i, j - i));
+            i = j;
+        }
+        if (tok.empty() || tok[0][0] == '#') continue;
+        auto number = [&](std::string_view s) {
+            float v = 0.0f;
+            const char* b = s.data();
+            if (!s.empty() && *b == '+') ++b;
+            const auto r = std::from_chars(b, s.data() + s.size(), v);
+            if (r.ec != std::errc() || r.ptr != s.data() + s.size()) {
+                lineError("bad number '" + std::string(s) + "'");
+            }
+            return v;
+        };
+        if (tok[0] == "v" || tok[0] == "vn") {
+            if (tok.size() < 4) lineError("'" + std::string(tok[0]) + "' needs three numbers");
+            const Vec3s v(number(tok[1]), number(tok[2]), number(tok[3]));
+            if (tok[0] == "v") {
+                mesh.points.push_back(v);
+                normalOf.push_back(-1);
+            } else {
+                vn.push_back(v);
+            }
+        } else if (tok[0] == "f") {
+            if (tok.size() < 4) lineError("a face needs at least three corners");
+            corners.clear();
+            for (size_t c = 1; c < tok.size(); ++c) {
+                // v, v/t, v/t/n or v//n
+                const std::string_view t = tok[c];
+                const size_t s1 = t.find('/');
+                auto index = [&](std::string_view s, size_t count, const char* kind) -> size_t {
+                    long long i = 0;
+                    const auto r = std::from_chars(s.data(), s.data() + s.size(), i);
+                    if (r.ec != std::errc() || r.ptr != s.data() + s.size() || i == 0) {
+                        lineError(std::string("bad ") + kind + " index '" + std::string(s) + "'");
+                    }
+                    const long long k = i > 0 ? i - 1 : (long long)count + i;
+                    if (k < 0 || k >= (long long)count) {
+                        lineError(std::string(kind) + " index " + std::to_string(i) +
+                                  " is out of range (" + std::to_string(count) + " so far)");
+                    }
+                    return size_t(k);
+                };
+                const size_t v = index(t.substr(0, s1), mesh.points.size(), "vertex");
+                corners.push_back(openvdb::Index(v));
+                if (s1 != std::string_view::npos) {
+                    const size_t s2 = t.find('/', s1 + 1);
+                    if (s2 != std::string_view::npos && s2 + 1 < t.size()) {
+                        normalOf[v] = (long long)index(t.substr(s2 + 1), vn.size(), "normal");
+                        anyNormalRef = true;
+                    }
+                }
+            }
+            addFace(mesh, corners);
+        }
+        // vt, l, o, g, s, usemtl, mtllib and the rest carry nothing a PolygonMesh holds.
+    }
+    if (normals) {
+        normals->clear();
+        if (anyNormalRef) {
+            normals->resize(mesh.points.size(), Vec3s(0.0f));
+            for (size_t i = 0; i < normalOf.size(); ++i) {
+                if (normalOf[i] >= 0) (*normals)[i] = vn[size_t(normalOf[i])];
+            }
+        } else if (!vn.empty() && vn.size() == mesh.points.size()) {
+            *normals = vn;
+        }
+    }
+    return mesh;
+}
+
+} // namespace
+
+MeshFormat meshFormatFromPath(const std::string& path)
+{
+    const std::string ext = lower(std::filesystem::path(path).extension().string());
+    if (ext == ".ply") return MeshFormat::PlyBinary;
+    if (ext == ".obj") return MeshFormat::Obj;
+    if (ext == ".stl") return MeshFormat::Stl;
+    OPENVDB_THROW(openvdb::ValueError, "cannot tell the mesh format of '"
+                                           << path << "' from its extension '" << ext
+                                           << "' (expected .ply, .obj or .stl)");
+}
+
+MeshFormat parseMeshFormat(const std::string& name)
+{
+    const std::string n = lower(name);
+    if (n == "ply" || n == "ply-binary") return MeshFormat::PlyBinary;
+    if (n == "ply-ascii") return MeshFormat::PlyAscii;
+    if (n == "obj") return MeshFormat::Obj;
+    if (n == "stl") return MeshFormat::Stl;
+    OPENVDB_THROW(openvdb::ValueError,
+        "unknown mesh format '" << name << "' (expected ply, ply-binary, ply-ascii, obj or stl)");
+}
+
+const char* meshFormatName(MeshFormat format)
+{
+    switch (format) {
+    case MeshFormat::PlyBinary:
+        return "ply-binary";
+    case MeshFormat::PlyAscii:
+        return "ply-ascii";
+    case MeshFormat::Obj:
+        return "obj";
+    case MeshFormat::Stl:
+        return "stl";
+    }
+    return "unknown";
+}
+
+namespace {
+
+/// PLY, OBJ and STL expect counter-clockwise faces seen from outside; in memory bccvdb follows
+/// volumeToMesh's (Houdini's) clockwise winding. Files get the reversed winding, and reading
+/// reverses it back, so a round trip returns the mesh exactly.
+void reverseWinding(PolygonMesh& mesh)
+{
+    for (auto& t : mesh.triangles) std::swap(t[1], t[2]);
+    for (auto& q : mesh.quads) std::swap(q[1], q[3]);
+}
+
+} // namespace
+
+void writeMesh(const std::string& path, const PolygonMesh& meshIn, MeshFormat format,
+    const std::vector<Vec3s>& normals, const std::vector<std::string>& inputs)
+{
+    validateMesh(path, meshIn, normals);
+    PolygonMesh mesh;
+    mesh.triangles = meshIn.triangles;
+    mesh.quads = meshIn.quads;
+    reverseWinding(mesh);
+    mesh.points = meshIn.points;
+    AtomicFile file(path, inputs);
+    ByteSink out(file);
+    switch (format) {
+    case MeshFormat::PlyBinary:
+        writePly(out, mesh, normals, true, path);
+        break;
+    case MeshFormat::PlyAscii:
+        writePly(out, mesh, normals, false, path);
+        break;
+    case MeshFormat::Obj:
+        writeObj(out, mesh, normals);
+        break;
+    case MeshFormat::Stl:
+        writeStl(out, mesh, path);
+        break;
+    }
+    out.flush();
+    file.commit();
+}
+
+void writeMesh(const std::string& path, const PolygonMesh& mesh, const std::vector<Vec3s>& normals,
+    const std::vector<std::string>& inputs)
+{
+    writeMesh(path, mesh, meshFormatFromPath(path), normals, inputs);
+}
+
+PolygonMesh readMesh(const std::string& path, std::vector<Vec3s>* normals)
+{
+    const std::string data = readWholeFile(path);
+    const bool ply =
+        data.size() >= 4 && data.compare(0, 3, "ply") == 0 && (data[3] == '\n' || data[3] == '\r');
+    PolygonMesh mesh = ply ? readPly(path, data, normals) : readObj(path, data, normals);
+    reverseWinding(mesh);
+    return mesh;
+}
+
+} // namespace bccvdb

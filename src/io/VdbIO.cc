@@ -1,0 +1,514 @@
+// VdbIO.cc: .vdb files: pairing BCC grids on read, tagging them on write, atomic output.
+#include <bccvdb/io/VdbIO.h>
+
+#include <bccvdb/io/AtomicFile.h>
+
+#include "VdbFileCheck.h"
+
+#include <openvdb/io/Archive.h>
+#include <openvdb/io/GridDescriptor.h>
+#include <openvdb/io/io.h>
+
+#include <algorithm>
+#include <optional>
+#include <cerrno>
+#include <cstdint>
+#include <fstream>
+#include <ios>
+#include <memory>
+#include <sstream>
+#include <system_error>
+
+#include <fcntl.h>
+#include <sys/stat.h>
+#include <unistd.h>
+
+namespace bccvdb {
+
+namespace {
+
+constexpr const char* kPrimarySuffix = ".primary";
+constexpr const char* kSecondarySuffix = ".secondary";
+
+std::string errorText(int err)
+{
+    return std::error_code(err, std::generic_category()).message();
+}
+
+// Exception texts from OpenVDB may span lines; ours are one line each.
+std::string oneLine(std::string s)
+{
+    std::replace(s.begin(), s.end(), '\n', ' ');
+    std::replace(s.begin(), s.end(), '\r', ' ');
+    while (!s.empty() && s.back() == ' ')
+        s.pop_back();
+    return s;
+}
+
+bool endsWith(const std::string& s, const std::string& suffix)
+{
+    return s.size() >= suffix.size() &&
+           s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+/// Writes a seekable archive (the format io::File writes) to a stream we own, so that a failed
+/// write is seen: io::File::write does not check its stream after writing.
+class ArchiveWriter : public openvdb::io::Archive
+{
+public:
+    void writeTo(
+        std::ostream& os, const openvdb::GridCPtrVec& grids, const openvdb::MetaMap& meta) const
+    {
+        Archive::write(os, grids, /*seekable=*/true, meta);
+    }
+};
+
+/// How one grid of a file takes part in a BCC volume, if it does.
+struct Role {
+    bool bcc = false;
+    Lattice lattice = Lattice::Primary;
+    std::string volume;
+};
+
+Role roleOf(const openvdb::GridBase& grid, const std::string& path)
+{
+    Role role;
+    const std::string& name = grid.getName();
+    const bool primaryName = endsWith(name, kPrimarySuffix);
+    const bool secondaryName = endsWith(name, kSecondarySuffix);
+    const std::string stem = primaryName     ? name.substr(0, name.size() - 8)
+                             : secondaryName ? name.substr(0, name.size() - 10)
+                                             : name;
+    if (openvdb::Metadata::ConstPtr meta = grid[kBccLatticeMeta]) {
+        const auto* s = dynamic_cast<const openvdb::StringMetadata*>(meta.get());
+        if (!s) {
+            OPENVDB_THROW(openvdb::ValueError,
+                "VDB file '" << path << "': grid '" << name << "' has " << kBccLatticeMeta
+                             << " metadata of type " << meta->typeName() << ", not a string");
+        }
+        if (s->value() == "primary") {
+            role.lattice = Lattice::Primary;
+        } else if (s->value() == "secondary") {
+            role.lattice = Lattice::Secondary;
+        } else {
+            OPENVDB_THROW(openvdb::ValueError,
+                "VDB file '" << path << "': grid '" << name << "' has " << kBccLatticeMeta << " = '"
+                             << s->value() << "' (expected primary or secondary)");
+        }
+        role.bcc = true;
+        role.volume = stem;
+        if (openvdb::Metadata::ConstPtr vol = grid[kBccVolumeMeta]) {
+            if (const auto* vs = dynamic_cast<const openvdb::StringMetadata*>(vol.get())) {
+                if (!vs->value().empty()) role.volume = vs->value();
+            }
+        }
+    } else if (primaryName || secondaryName) {
+        role.bcc = true;
+        role.lattice = primaryName ? Lattice::Primary : Lattice::Secondary;
+        role.volume = stem;
+    }
+    return role;
+}
+
+template <typename GridT> openvdb::FloatGrid::Ptr convertToFloat(const GridT& src)
+{
+    auto tree = std::make_shared<openvdb::FloatTree>(src.constTree());
+    auto out = openvdb::FloatGrid::create(tree);
+    out->setTransform(src.transform().copy());
+    for (auto it = src.beginMeta(); it != src.endMeta(); ++it) {
+        out->insertMeta(it->first, *it->second);
+    }
+    return out;
+}
+
+struct PendingPair {
+    std::string name;
+    openvdb::GridBase::Ptr grids[2]; // indexed by Lattice
+};
+
+/// The pair as a float volume (the working copy every extractor takes); a double pair is also
+/// kept as it was stored, in @a asDouble.
+BccFloatGrid makeVolume(const PendingPair& pair, const std::string& path, std::optional<BccDoubleGrid>& asDouble)
+{
+    const auto& p = pair.grids[0];
+    const auto& s = pair.grids[1];
+    const std::string where = "VDB file '" + path + "': BCC volume '" + pair.name + "'";
+    if (!p || !s) {
+        const auto& have = p ? p : s;
+        OPENVDB_THROW(openvdb::ValueError, where << " has a " << (p ? "primary" : "secondary")
+                                                 << " grid ('" << have->getName() << "') but no "
+                                                 << (p ? "secondary" : "primary") << " grid");
+    }
+    if (p->valueType() != s->valueType() || p->type() != s->type()) {
+        OPENVDB_THROW(openvdb::ValueError, where << " pairs a primary grid of type " << p->type()
+                                                 << " with a secondary grid of type " << s->type()
+                                                 << "; both must hold the same value type");
+    }
+    openvdb::FloatGrid::Ptr fp, fs;
+    if (auto a = openvdb::gridPtrCast<openvdb::FloatGrid>(p)) {
+        fp = a;
+        fs = openvdb::gridPtrCast<openvdb::FloatGrid>(s);
+    } else if (auto d = openvdb::gridPtrCast<openvdb::DoubleGrid>(p)) {
+        auto ds = openvdb::gridPtrCast<openvdb::DoubleGrid>(s);
+        fp = convertToFloat(*d);
+        fs = convertToFloat(*ds);
+        const std::string why = BccDoubleGrid::checkTransforms(d->transform(), ds->transform());
+        if (!why.empty()) OPENVDB_THROW(openvdb::ValueError, where << ": " << why);
+        asDouble.emplace(d, ds);
+        asDouble->setName(pair.name);
+    }
+    if (!fp || !fs) {
+        OPENVDB_THROW(openvdb::ValueError, where
+                                               << " has grids of type " << p->type()
+                                               << "; a BCC volume needs float (or double) samples");
+    }
+    const std::string why = BccFloatGrid::checkTransforms(fp->transform(), fs->transform());
+    if (!why.empty()) OPENVDB_THROW(openvdb::ValueError, where << ": " << why);
+    BccFloatGrid volume(fp, fs);
+    volume.setName(pair.name);
+    return volume;
+}
+
+[[noreturn]] void readFailed(const std::string& path, const std::string& why)
+{
+    OPENVDB_THROW(openvdb::IoError, "cannot read VDB file '" << path << "': " << oneLine(why));
+}
+
+/// Reads a whole archive as io::Stream does (OpenVDB 10's Stream::Stream, without delayed loading),
+/// but where the file has grid offsets it checks that each grid's reading stopped at the grid's
+/// end: after a misread tree, io::Stream would read the next descriptor from the middle of the
+/// data, and allocate whatever lengths it finds there.
+class ArchiveReader : public openvdb::io::Archive
+{
+public:
+    void readFrom(std::istream& is, const std::string& path, openvdb::GridPtrVec& grids,
+        openvdb::MetaMap& meta)
+    {
+        readHeader(is);
+        // Tag the stream with the header's versions and compression, as io::Stream does; the
+        // pointer set into the stream must not outlive the metadata it points to.
+        auto streamMetadata = std::make_shared<openvdb::io::StreamMetadata>();
+        openvdb::io::setStreamMetadataPtr(is, streamMetadata, /*transfer=*/false);
+        struct ClearOnExit {
+            std::istream& is;
+            ~ClearOnExit() { openvdb::io::clearStreamMetadataPtr(is); }
+        } clearOnExit{is};
+        openvdb::io::setVersion(is, libraryVersion(), fileVersion());
+        openvdb::io::setDataCompression(is, compression());
+
+        meta.readMeta(is);
+        const int32_t gridCount = readGridCount(is);
+        std::vector<openvdb::io::GridDescriptor> descriptors;
+        NamedGridMap namedGrids;
+        for (int32_t i = 0; i < gridCount; ++i) {
+            openvdb::io::GridDescriptor gd;
+            openvdb::GridBase::Ptr grid = gd.read(is); // refuses unregistered grid types
+            readGrid(grid, gd, is);
+            if (inputHasGridOffsets()) {
+                const std::streamoff end = is.tellg();
+                if (end != gd.getEndPos()) {
+                    std::ostringstream os;
+                    os << "grid " << i + 1 << " of " << gridCount << " ('"
+                       << openvdb::io::GridDescriptor::nameAsString(gd.uniqueName())
+                       << "'): its data was read up to byte " << end
+                       << ", but its descriptor says it ends at byte " << gd.getEndPos()
+                       << " (damaged tree data)";
+                    readFailed(path, os.str());
+                }
+            }
+            grids.push_back(grid);
+            descriptors.push_back(gd);
+            namedGrids[gd.uniqueName()] = grid;
+        }
+        for (const openvdb::io::GridDescriptor& gd : descriptors)
+            connectInstance(gd, namedGrids);
+    }
+};
+
+/// The grids of a file sorted into BCC volumes (paired by role) and Cartesian grids.
+VdbContents pairGrids(
+    const openvdb::GridPtrVec& grids, const openvdb::MetaMap& meta, const std::string& path)
+{
+    VdbContents out;
+    out.path = path;
+    out.metadata = meta;
+    std::vector<PendingPair> pairs;
+    for (const openvdb::GridBase::Ptr& g : grids) {
+        if (!g) continue;
+        const Role role = roleOf(*g, path);
+        if (!role.bcc) {
+            out.cartesian.push_back(g);
+            continue;
+        }
+        auto it = std::find_if(pairs.begin(), pairs.end(),
+            [&](const PendingPair& p) { return p.name == role.volume; });
+        if (it == pairs.end()) {
+            pairs.push_back(PendingPair{role.volume, {}});
+            it = pairs.end() - 1;
+        }
+        openvdb::GridBase::Ptr& slot = it->grids[role.lattice == Lattice::Primary ? 0 : 1];
+        if (slot) {
+            OPENVDB_THROW(openvdb::ValueError,
+                "VDB file '" << path << "': BCC volume '" << role.volume << "' has two "
+                             << latticeName(role.lattice) << " grids ('" << slot->getName()
+                             << "' and '" << g->getName() << "')");
+        }
+        slot = g;
+    }
+    for (const PendingPair& p : pairs) {
+        std::optional<BccDoubleGrid> asDouble;
+        out.bcc.push_back(makeVolume(p, path, asDouble));
+        out.bccDouble.push_back(std::move(asDouble));
+    }
+    return out;
+}
+
+} // namespace
+
+std::vector<std::string> VdbContents::bccNames() const
+{
+    std::vector<std::string> names;
+    for (const auto& v : bcc)
+        names.push_back(v.name());
+    return names;
+}
+
+const BccFloatGrid* VdbContents::findBcc(const std::string& name) const
+{
+    for (const auto& v : bcc) {
+        if (v.name() == name) return &v;
+    }
+    return nullptr;
+}
+
+openvdb::GridBase::Ptr VdbContents::findCartesian(const std::string& name) const
+{
+    for (const auto& g : cartesian) {
+        if (g && g->getName() == name) return g;
+    }
+    return nullptr;
+}
+
+const BccFloatGrid& VdbContents::bccVolume(const std::string& name) const
+{
+    if (!name.empty()) {
+        if (const BccFloatGrid* v = findBcc(name)) return *v;
+    } else if (bcc.size() == 1) {
+        return bcc.front();
+    }
+    std::ostringstream os;
+    os << "VDB file '" << path << "' ";
+    if (bcc.empty()) {
+        os << "holds no BCC volume";
+    } else {
+        if (name.empty()) {
+            os << "holds " << bcc.size() << " BCC volumes; name one:";
+        } else {
+            os << "holds no BCC volume '" << name << "'; it holds";
+        }
+        for (size_t i = 0; i < bcc.size(); ++i)
+            os << (i ? ", '" : " '") << bcc[i].name() << "'";
+    }
+    if (!cartesian.empty()) os << " (and " << cartesian.size() << " Cartesian grid(s))";
+    OPENVDB_THROW(openvdb::ValueError, os.str());
+}
+
+VdbContents readVdb(const std::string& path)
+{
+    openvdb::initialize();
+
+    // Say why a file cannot be opened in the system's words, before OpenVDB gets to it.
+    {
+        const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+        if (fd < 0) readFailed(path, errorText(errno));
+        struct stat st;
+        const bool ok = ::fstat(fd, &st) == 0;
+        const int err = errno;
+        ::close(fd);
+        if (!ok) readFailed(path, errorText(err));
+        if (S_ISDIR(st.st_mode)) readFailed(path, "it is a folder");
+        if (st.st_size == 0) readFailed(path, "the file is empty");
+    }
+
+    openvdb::GridPtrVec grids;
+    openvdb::MetaMap meta;
+    try {
+        // Read sequentially from a stream that throws on any short read, so that a truncated
+        // file is refused rather than read as garbage.
+        std::ifstream is(path, std::ios::in | std::ios::binary);
+        if (!is) readFailed(path, "cannot open it");
+        // OpenVDB allocates what the file's counts and lengths say before it finds the file too
+        // short for them, which for one damaged byte can take seconds and gigabytes: check that
+        // they fit first. The size is the opened file's, which a rename since the stat above
+        // cannot change.
+        is.seekg(0, std::ios::end);
+        const std::streamoff fileBytes = is.tellg();
+        if (fileBytes < 0) readFailed(path, "cannot find its size");
+        const std::string problem = detail::vdbLayoutProblem(is, uint64_t(fileBytes));
+        if (!problem.empty()) readFailed(path, problem);
+        is.clear();
+        is.seekg(0);
+        is.exceptions(std::ios::failbit | std::ios::badbit);
+        ArchiveReader().readFrom(is, path, grids, meta);
+    } catch (const openvdb::IoError& e) {
+        // Our own readFailed() lands here too; do not wrap it twice.
+        const std::string what = e.what();
+        if (what.find("cannot read VDB file '" + path + "'") != std::string::npos) throw;
+        readFailed(path, what);
+    } catch (const std::ios_base::failure&) {
+        readFailed(path, "it ends early or cannot be read (truncated, or not a VDB file)");
+    } catch (const openvdb::Exception& e) {
+        readFailed(path, e.what());
+    } catch (const std::bad_alloc&) {
+        readFailed(path, "it asks for more memory than there is (corrupt?)");
+    } catch (const std::exception& e) {
+        readFailed(path, e.what());
+    }
+    try {
+        return pairGrids(grids, meta, path);
+    } catch (const openvdb::ValueError& e) {
+        // Our own refusals of the pairing name the file already.
+        if (std::string(e.what()).find("'" + path + "'") != std::string::npos) throw;
+        readFailed(path, e.what());
+    } catch (const openvdb::Exception& e) {
+        // From OpenVDB's own code on what the file held (metadata of unexpected types, say).
+        readFailed(path, e.what());
+    } catch (const std::bad_alloc&) {
+        readFailed(path, "its grids need more memory than there is");
+    } catch (const std::exception& e) {
+        readFailed(path, e.what());
+    }
+}
+
+BccFloatGrid readBccVolume(const std::string& path, const std::string& name)
+{
+    const VdbContents contents = readVdb(path);
+    return contents.bccVolume(name);
+}
+
+namespace {
+
+/// Tagged shallow copies of a BCC volume's two grids (they share the trees, so tagging them
+/// leaves the caller's grids alone).
+template <typename TreeT>
+void addPair(const BccGrid<TreeT>& v, const std::string& path, std::vector<std::string>& names,
+    openvdb::GridCPtrVec& grids)
+{
+    if (std::find(names.begin(), names.end(), v.name()) != names.end()) {
+        OPENVDB_THROW(openvdb::ValueError, "cannot write VDB file '"
+                                               << path << "': two BCC volumes are both called '"
+                                               << v.name() << "'");
+    }
+    names.push_back(v.name());
+    for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
+        // The written grid shares the volume's tree; only its metadata differs.
+        const openvdb::MetaMap::Ptr meta = v.grid(l).copyMeta();
+        meta->insertMeta(openvdb::GridBase::META_GRID_NAME,
+            openvdb::StringMetadata(v.name() + (l == Lattice::Primary ? kPrimarySuffix : kSecondarySuffix)));
+        meta->insertMeta(kBccLatticeMeta, openvdb::StringMetadata(latticeName(l)));
+        meta->insertMeta(kBccVolumeMeta, openvdb::StringMetadata(v.name()));
+        grids.push_back(v.grid(l).copyReplacingMetadata(*meta));
+    }
+}
+
+} // namespace
+
+void writeVdb(const std::string& path, const std::vector<BccFloatGrid>& bcc,
+    const openvdb::GridCPtrVec& cartesian, const openvdb::MetaMap& metadata,
+    const std::vector<std::string>& inputs)
+{
+    VdbOutput out;
+    out.bcc = bcc;
+    out.cartesian = cartesian;
+    out.metadata = metadata;
+    writeVdb(path, out, inputs);
+}
+
+void writeVdb(const std::string& path, const VdbOutput& out, const std::vector<std::string>& inputs)
+{
+    openvdb::initialize();
+    openvdb::GridCPtrVec grids;
+    std::vector<std::string> names;
+    for (const BccFloatGrid& v : out.bcc) addPair(v, path, names, grids);
+    for (const BccDoubleGrid& v : out.bccDouble) addPair(v, path, names, grids);
+    const openvdb::GridCPtrVec& cartesian = out.cartesian;
+    const openvdb::MetaMap& metadata = out.metadata;
+    for (const openvdb::GridBase::ConstPtr& g : cartesian) {
+        if (!g) {
+            OPENVDB_THROW(openvdb::ValueError,
+                "cannot write VDB file '" << path << "': a Cartesian grid is null");
+        }
+        const std::string& n = g->getName();
+        if ((*g)[kBccLatticeMeta] || endsWith(n, kPrimarySuffix) || endsWith(n, kSecondarySuffix)) {
+            OPENVDB_THROW(openvdb::ValueError,
+                "cannot write VDB file '" << path << "': Cartesian grid '" << n
+                                          << "' would be read back as half of a BCC volume ("
+                                          << kBccLatticeMeta
+                                          << " metadata or a .primary/.secondary name); rename it");
+        }
+        grids.push_back(g);
+    }
+
+    AtomicFile file(path, inputs);
+    try {
+        std::ofstream os(file.tempPath(), std::ios::out | std::ios::binary | std::ios::trunc);
+        if (!os) {
+            const int err = errno;
+            OPENVDB_THROW(openvdb::IoError, "cannot write '" << path << "': cannot open '"
+                                                             << file.tempPath()
+                                                             << "': " << errorText(err));
+        }
+        os.exceptions(std::ios::failbit | std::ios::badbit);
+        ArchiveWriter().writeTo(os, grids, metadata);
+        os.flush();
+        os.close();
+    } catch (const std::ios_base::failure&) {
+        const int err = errno;
+        OPENVDB_THROW(openvdb::IoError,
+            "cannot write '" << path << "': writing '" << file.tempPath()
+                             << "' failed: " << (err ? errorText(err) : "I/O error"));
+    } catch (const openvdb::IoError&) {
+        throw;
+    } catch (const openvdb::Exception& e) {
+        OPENVDB_THROW(openvdb::IoError, "cannot write '" << path << "': " << oneLine(e.what()));
+    }
+    file.commit();
+}
+
+void writeVdb(
+    const std::string& path, const VdbContents& contents, const std::vector<std::string>& inputs)
+{
+    // Each BCC volume as it was stored: double pairs as double.
+    VdbOutput out;
+    for (size_t i = 0; i < contents.bcc.size(); ++i) {
+        if (i < contents.bccDouble.size() && contents.bccDouble[i]) {
+            out.bccDouble.push_back(*contents.bccDouble[i]);
+        } else {
+            out.bcc.push_back(contents.bcc[i]);
+        }
+    }
+    out.cartesian.assign(contents.cartesian.begin(), contents.cartesian.end());
+    out.metadata = contents.metadata;
+    writeVdb(path, out, inputs);
+}
+
+BccFloatGrid toFloatBcc(const BccDoubleGrid& volume)
+{
+    BccFloatGrid out(convertToFloat(volume.primary()), convertToFloat(volume.secondary()));
+    out.setName(volume.name());
+    return out;
+}
+
+openvdb::FloatGrid::Ptr toFloatGrid(const openvdb::GridBase::Ptr& grid)
+{
+    if (!grid) OPENVDB_THROW(openvdb::ValueError, "toFloatGrid: null grid");
+    if (auto f = openvdb::gridPtrCast<openvdb::FloatGrid>(grid)) return f;
+    if (auto d = openvdb::gridPtrCast<openvdb::DoubleGrid>(grid)) return convertToFloat(*d);
+    if (auto i = openvdb::gridPtrCast<openvdb::Int32Grid>(grid)) return convertToFloat(*i);
+    if (auto i = openvdb::gridPtrCast<openvdb::Int64Grid>(grid)) return convertToFloat(*i);
+    OPENVDB_THROW(openvdb::ValueError,
+        "grid '" << grid->getName() << "' has values of type " << grid->valueType()
+                 << "; only float, double, int32 and int64 grids convert to float");
+}
+
+} // namespace bccvdb
