@@ -82,7 +82,7 @@ target_include_directories(vdb_bcc_args PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/houdi
 # The actions (vdb_bcc_*.cc) are a library of their own, so that the tests can check the real
 # action table; vdb_bcc.cc is the main().
 file(GLOB VDB_BCC_ACTION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/houdini_free_tools/vdb_bcc_*.cc)
-add_library(vdb_bcc_actions STATIC ${VDB_BCC_ACTION_SOURCES})
+add_library(vdb_bcc_actions STATIC ${VDB_BCC_ACTION_SOURCES} houdini_free_tools/TerminalProgress.cc)
 target_link_libraries(vdb_bcc_actions PUBLIC bccvdb vdb_bcc_args)
 add_executable(vdb_bcc houdini_free_tools/vdb_bcc.cc)
 target_link_libraries(vdb_bcc PRIVATE vdb_bcc_actions)
@@ -111,7 +111,7 @@ if(BCCVDB_BUILD_TESTS)
     add_executable(bccvdb_tests ${BCCVDB_TEST_SOURCES})
     # src/ too: the tests reach the library's private headers (<core/CellReach.h>, ...).
     target_include_directories(bccvdb_tests PRIVATE ${CMAKE_CURRENT_SOURCE_DIR}/tests ${CMAKE_CURRENT_SOURCE_DIR}/src)
-    target_link_libraries(bccvdb_tests PRIVATE bccvdb vdb_bcc_actions GTest::gtest GTest::gtest_main)
+    target_link_libraries(bccvdb_tests PRIVATE bccvdb vdb_bcc_actions GTest::gtest GTest::gtest_main util)
     target_compile_definitions(bccvdb_tests PRIVATE
         BCCVDB_SHARED_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/../shared/data"
         BCCVDB_PROJECT_DATA_DIR="${CMAKE_CURRENT_SOURCE_DIR}/data"

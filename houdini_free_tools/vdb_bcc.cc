@@ -1,6 +1,7 @@
 // vdb_bcc: command-line tool for BCC volumes in OpenVDB files: read, generate, resample, mesh,
 // sweep isovalues and reproduce the paper's experiment. Conventions follow OpenVDB's vdb_tool:
 // actions start with '-', options are key=value, a bare argument is a file.
+#include "TerminalProgress.h"
 #include "ToolArgs.h"
 #include "vdb_bcc_actions.h"
 
@@ -16,15 +17,23 @@ int main(int argc, char** argv)
 {
     using namespace bccvdb::tool;
     openvdb::initialize();
-    // Ctrl-C or a kill during a write leaves the old file and no temporary.
+    // Ctrl-C stops the running step through the library's interrupter (the second Ctrl-C at
+    // once); Ctrl-C or a kill during a write leaves the old file and no temporary.
+    TerminalProgress::installInterruptHandler();
     bccvdb::removeTemporariesOnInterrupt();
+    TerminalProgress progress(stderr);
     std::vector<std::string> args(argv + 1, argv + argc);
     if (args.empty()) args = defaultArguments();
     try {
         const std::vector<Action> actions = parseArguments(args, actionSpecs());
         ToolState state;
+        state.interrupter = &progress;
         for (const Action& a : actions) runAction(a, state);
         return 0;
+    } catch (const bccvdb::InterruptedError&) {
+        // As a shell reports a process stopped by SIGINT: 128 + 2.
+        std::fprintf(stderr, "vdb_bcc: interrupted\n");
+        return 130;
     } catch (const UsageError& e) {
         std::fprintf(stderr, "vdb_bcc: %s\n", e.what());
         return 2;

@@ -2,6 +2,8 @@
 // file turns options into calls and results into short reports.
 #include "vdb_bcc_actions.h"
 
+#include "TerminalProgress.h"
+
 #include <bccvdb/io/AtomicFile.h>
 #include <bccvdb/core/CaseTables.h>
 #include <bccvdb/extract/Extract.h>
@@ -42,16 +44,17 @@ double seconds(std::chrono::steady_clock::time_point t0)
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-/// Progress on a terminal, silence in pipes and logs.
-struct Progress {
-    bool tty = isatty(fileno(stderr)) != 0;
-    void show(const std::string& what) const
+/// While it lives, the progress line of @a state's interrupter names @a label before the
+/// library's operation ("neghip (open): sweeping 255 isovalues with mt  42% ...").
+struct ProgressLabel {
+    Interrupter* interrupter;
+    ProgressLabel(const ToolState& state, const std::string& label) : interrupter(state.interrupter)
     {
-        if (tty) std::fprintf(stderr, "\r\033[K%s", what.c_str());
+        if (auto* t = dynamic_cast<TerminalProgress*>(interrupter)) t->setLabel(label);
     }
-    void done() const
+    ~ProgressLabel()
     {
-        if (tty) std::fprintf(stderr, "\r\033[K");
+        if (auto* t = dynamic_cast<TerminalProgress*>(interrupter)) t->setLabel({});
     }
 };
 
@@ -285,7 +288,7 @@ void actionWrite(const Action& a, ToolState& state)
         if (!state.mesh) throw UsageError("-write " + path + ": there is no mesh yet (use -mesh first)");
         MeshFormat format = meshFormatFromPath(path);
         if (format == MeshFormat::PlyBinary && a.get("format", "binary") == "ascii") format = MeshFormat::PlyAscii;
-        writeMesh(path, *state.mesh, format, {}, state.inputs);
+        writeMesh(path, *state.mesh, format, {}, state.inputs, state.interrupter);
         std::cout << "wrote " << path << ": " << state.mesh->points.size() << " points, "
                   << state.mesh->triangleCount() << " triangles\n";
         return;
@@ -389,13 +392,12 @@ void actionToBcc(const Action& a, ToolState& state)
 {
     ToolVolume& v = state.current("tobcc");
     if (!v.cartesian) throw UsageError("-tobcc: the current volume has no Cartesian grid");
-    const Progress progress;
-    progress.show("resampling " + v.name + " to BCC ...");
+    const ProgressLabel label(state, v.name);
     const auto t0 = std::chrono::steady_clock::now();
     ResampleOptions opt;
     opt.filter = filterOption(a);
+    opt.interrupter = state.interrupter;
     resampleVolumeToBcc(v, opt);
-    progress.done();
     std::cout << "tobcc " << v.name << ": " << dimsText(v.cartesian->evalActiveVoxelBoundingBox())
               << " -> " << bccDimsText(*v.bcc) << " (" << v.bccSource << ", " << std::fixed
               << std::setprecision(2) << seconds(t0) << " s)\n";
@@ -405,9 +407,11 @@ void actionToCart(const Action& a, ToolState& state)
 {
     ToolVolume& v = state.current("tocart");
     if (!v.bcc) throw UsageError("-tocart: the current volume has no BCC samples");
+    const ProgressLabel label(state, v.name);
     const auto t0 = std::chrono::steady_clock::now();
     ResampleOptions opt;
     opt.filter = filterOption(a);
+    opt.interrupter = state.interrupter;
     resampleVolumeToCartesian(v, opt);
     std::cout << "tocart " << v.name << ": " << bccDimsText(*v.bcc) << " -> "
               << dimsText(v.cartesian->evalActiveVoxelBoundingBox()) << " (" << std::fixed
@@ -473,6 +477,8 @@ void actionMesh(const Action& a, ToolState& state)
     opt.boundary = boundaryOption(a);
     opt.threads = a.getInt("threads", 0);
     opt.countVisitedCells = true; // reported below
+    opt.interrupter = state.interrupter;
+    const ProgressLabel label(state, v.name);
     ExtractionResult result;
     const auto t0 = std::chrono::steady_clock::now();
     float lo = 0, hi = 0;
@@ -550,7 +556,7 @@ void plot(const std::string& folder, const std::string& name)
     if (pclose(p) != 0) std::cerr << "vdb_bcc: note: plotting " << name << " failed: " << out;
 }
 
-ExperimentVolume toExperiment(ToolVolume& v, ResampleFilter filter)
+ExperimentVolume toExperiment(ToolVolume& v, ResampleFilter filter, Interrupter* interrupter)
 {
     ExperimentVolume e;
     e.name = v.name;
@@ -560,6 +566,7 @@ ExperimentVolume toExperiment(ToolVolume& v, ResampleFilter filter)
     if (!v.bcc) {
         ResampleOptions opt;
         opt.filter = filter;
+        opt.interrupter = interrupter;
         resampleVolumeToBcc(v, opt);
     }
     e.cartesian = v.cartesian;
@@ -579,22 +586,19 @@ std::vector<BoundaryConvention> conventionsOption(const Action& a)
     return {c};
 }
 
-void runSweeps(const std::vector<ExperimentVolume>& vols, const std::vector<BoundaryConvention>& convs,
-    const std::string& out, std::vector<VolumeSweep>& all)
+void runSweeps(const ToolState& state, const std::vector<ExperimentVolume>& vols,
+    const std::vector<BoundaryConvention>& convs, const std::string& out, std::vector<VolumeSweep>& all)
 {
-    const Progress progress;
     for (const ExperimentVolume& e : vols) {
         std::vector<VolumeSweep> sweeps;
         for (BoundaryConvention c : convs) {
-            progress.show("sweeping " + e.name + " (" + conventionName(c) + ") ...");
-            sweeps.push_back(sweepVolume(e, c, sweepIsovaluesFor(e)));
+            const ProgressLabel label(state, e.name + " (" + conventionName(c) + ")");
+            sweeps.push_back(sweepVolume(e, c, sweepIsovaluesFor(e), state.interrupter));
         }
-        progress.show("writing " + e.name + " ...");
         writeVolumeReport(out, e, sweeps);
         plot(out, e.name);
         for (auto& s : sweeps) all.push_back(std::move(s));
     }
-    progress.done();
 }
 
 void actionSweep(const Action& a, ToolState& state)
@@ -602,10 +606,10 @@ void actionSweep(const Action& a, ToolState& state)
     ToolVolume& v = state.current("sweep");
     const std::string out = a.get("out", "results");
     const auto t0 = std::chrono::steady_clock::now();
-    std::vector<ExperimentVolume> vols = {toExperiment(v, filterOption(a))};
+    std::vector<ExperimentVolume> vols = {toExperiment(v, filterOption(a), state.interrupter)};
     std::vector<VolumeSweep> all;
     const auto convs = conventionsOption(a);
-    runSweeps(vols, convs, out, all);
+    runSweeps(state, vols, convs, out, all);
     std::ostringstream md;
     for (BoundaryConvention c : convs) md << formatTables(vols, all, c) << "\n";
     writeFileAtomically(out + "/" + v.name + "_tables.md", [&](AtomicFile& f) { f.write(md.str()); });
@@ -626,7 +630,6 @@ void actionPaper(const Action& a, ToolState& state)
     const std::string out = a.get("out", "results");
     std::vector<std::string> missing;
     const std::vector<fs::path> folders = findDataFolders(a, missing);
-    const Progress progress;
     // Marschner–Lobb and the sphere, sampled independently on both lattices over [−1,1]³ at the
     // paper's sizes (40³ and 28×28×56) and quantised to 8 bits (Table 1).
     ToolState local;
@@ -667,7 +670,6 @@ void actionPaper(const Action& a, ToolState& state)
             // The same volume in two folders (data/ and the shared data) is read once.
             if (std::any_of(local.volumes.begin(), local.volumes.end(),
                     [&](const ToolVolume& v) { return v.name == name; })) continue;
-            progress.show("reading " + file.filename().string() + " ...");
             const auto fmt = rawFormatFromFileName(file.string());
             ToolVolume v;
             v.name = name;
@@ -681,7 +683,6 @@ void actionPaper(const Action& a, ToolState& state)
         for (size_t i = 0; i < names.size(); ++i) used << (i ? ", " : " ") << names[i];
         used << " (" << folder.string() << ")";
     }
-    progress.done();
     if (!missing.empty()) {
         used << "; not found:";
         for (size_t i = 0; i < missing.size(); ++i) used << (i ? ", " : " ") << missing[i];
@@ -694,13 +695,12 @@ void actionPaper(const Action& a, ToolState& state)
         [](const ToolVolume& x, const ToolVolume& y) { return x.name < y.name; });
     std::vector<ExperimentVolume> vols;
     for (ToolVolume& v : local.volumes) {
-        progress.show("resampling " + v.name + " to BCC ...");
-        vols.push_back(toExperiment(v, ResampleFilter::Kaiser));
+        const ProgressLabel label(state, v.name);
+        vols.push_back(toExperiment(v, ResampleFilter::Kaiser, state.interrupter));
     }
-    progress.done();
     std::vector<VolumeSweep> all;
     const auto convs = conventionsOption(a);
-    runSweeps(vols, convs, out, all);
+    runSweeps(state, vols, convs, out, all);
     std::ostringstream md;
     md << "# The paper's experiment (Section 9) on every shipped volume\n\n"
        << "Isovalues 0.5, 1.5, ..., 254.5; an isovalue counts where both lattices have a surface.\n\n";

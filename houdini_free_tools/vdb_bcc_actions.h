@@ -35,6 +35,8 @@ struct ToolState {
     std::optional<PolygonMesh> mesh;
     std::string meshName;
     std::vector<std::string> inputs; ///< files read so far: never overwritten
+    /// Given to every long library call: progress bars on a terminal, Ctrl-C (TerminalProgress.h).
+    Interrupter* interrupter = nullptr;
     ToolVolume& current(const std::string& action);
 };
 

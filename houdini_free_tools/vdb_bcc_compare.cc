@@ -259,6 +259,7 @@ void actionCompare(const Action& a, ToolState& state)
     // Both lattices: resample the missing one.
     ResampleOptions ropt;
     ropt.filter = filterOption(a);
+    ropt.interrupter = state.interrupter;
     const std::string filter = resampleFilterName(ropt.filter);
     if (!v.bcc) {
         const auto t0 = Clock::now();
@@ -293,15 +294,17 @@ void actionCompare(const Action& a, ToolState& state)
         r.inputBytes = r.bcc ? leafBytes(bcc.primary().tree()) + leafBytes(bcc.secondary().tree())
                              : leafBytes(cart->tree());
         if (r.bcc) {
-            r.run = [&bcc, iso, m](int t) {
+            r.run = [&bcc, iso, m, &state](int t) {
                 ExtractionOptions o;
                 o.threads = t;
+                o.interrupter = state.interrupter;
                 return extractIsosurface(bcc, iso, m, o).mesh;
             };
         } else {
-            r.run = [cart, iso](int t) {
+            r.run = [cart, iso, &state](int t) {
                 ExtractionOptions o;
                 o.threads = t;
+                o.interrupter = state.interrupter;
                 return marchingCubes(*cart, iso, o).mesh;
             };
         }
@@ -414,7 +417,7 @@ void actionCompare(const Action& a, ToolState& state)
             std::vector<openvdb::Vec3s> normals;
             if (normalsKind == "gradient") normals = gradient[i];
             else if (normalsKind == "mesh") normals = meshVertexNormals(rows[i].mesh);
-            writeMesh(path, rows[i].mesh, normals, state.inputs);
+            writeMesh(path, rows[i].mesh, normals, state.inputs, state.interrupter);
             std::cout << "wrote " << path << ": " << rows[i].mesh.points.size() << " points, "
                       << rows[i].mesh.triangleCount() << " triangles"
                       << (normals.empty() ? "" : ", " + normalsKind + " normals") << "\n";

@@ -34,6 +34,11 @@ void Progress::advance(std::uint64_t units)
     if (permille > mPolledPermille.load(std::memory_order_relaxed)) poll(permille);
 }
 
+void Progress::finish()
+{
+    if (mInterrupter) poll(1000);
+}
+
 void Progress::check()
 {
     if (mInterrupter) poll(-1);

@@ -85,7 +85,7 @@ MethodSummary summarise(const SweepCounts& method, const SweepCounts& mc)
 }
 
 VolumeSweep sweepVolume(const ExperimentVolume& volume, BoundaryConvention convention,
-    const std::vector<double>& isovalues)
+    const std::vector<double>& isovalues, Interrupter* interrupter)
 {
     const auto t0 = std::chrono::steady_clock::now();
     VolumeSweep out;
@@ -94,6 +94,7 @@ VolumeSweep sweepVolume(const ExperimentVolume& volume, BoundaryConvention conve
     ExtractionOptions cart, bcc;
     cart.boundary = cartesianBoundary(convention);
     bcc.boundary = bccBoundary(convention);
+    cart.interrupter = bcc.interrupter = interrupter;
     for (Method m : experimentMethods()) {
         out.counts.push_back(m == Method::MC
                                  ? sweepIsovaluesCartesian(*volume.cartesian, isovalues, cart)

@@ -76,15 +76,20 @@ void untrackTemporary(int slot)
 extern "C" void removeTemporariesAndDie(int sig)
 {
     // unlink(2), signal(2) and raise(3) are async-signal-safe.
-    for (TrackedTemporary& t : gTracked) {
-        if (t.state.load(std::memory_order_acquire) == 2) ::unlink(t.path);
-    }
+    removeTemporariesFromSignalHandler();
     // Die of the signal itself, so that the parent sees what stopped us.
     std::signal(sig, SIG_DFL);
     std::raise(sig);
 }
 
 } // namespace
+
+void removeTemporariesFromSignalHandler()
+{
+    for (TrackedTemporary& t : gTracked) {
+        if (t.state.load(std::memory_order_acquire) == 2) ::unlink(t.path);
+    }
+}
 
 void removeTemporariesOnInterrupt()
 {

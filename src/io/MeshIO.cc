@@ -41,12 +41,13 @@ std::string errorText(int err)
 
 // ---------------------------------------------------------------- writing
 
-/// Accumulates output bytes and hands them to the AtomicFile in large blocks.
+/// Accumulates output bytes and hands them to the AtomicFile in large blocks, reporting each
+/// block to @a progress (whose stage counts bytes).
 class ByteSink
 {
 public:
-    explicit ByteSink(AtomicFile& file)
-        : mFile(file)
+    ByteSink(AtomicFile& file, Progress& progress)
+        : mFile(file), mProgress(progress)
     {
         mBuf.reserve(kBlock + 256);
     }
@@ -96,12 +97,14 @@ public:
     void flush()
     {
         if (!mBuf.empty()) mFile.write(mBuf.data(), mBuf.size());
+        mProgress.advance(mBuf.size());
         mBuf.clear();
     }
 
 private:
     static constexpr size_t kBlock = size_t(1) << 20;
     AtomicFile& mFile;
+    Progress& mProgress;
     std::vector<char> mBuf;
 };
 
@@ -754,17 +757,34 @@ void reverseWinding(PolygonMesh& mesh)
 
 } // namespace
 
+/// The file's size for the progress of writing it: exact for the binary formats, a typical
+/// size for the text ones (about 10 characters per number).
+std::uint64_t expectedBytes(const PolygonMesh& mesh, MeshFormat format, bool withNormals)
+{
+    const std::uint64_t p = mesh.points.size(), t = mesh.triangles.size(), q = mesh.quads.size();
+    const std::uint64_t perPoint = withNormals ? 6 : 3;
+    switch (format) {
+    case MeshFormat::PlyBinary: return 300 + p * perPoint * 4 + t * 13 + q * 17;
+    case MeshFormat::Stl: return 84 + (t + 2 * q) * 50;
+    case MeshFormat::PlyAscii:
+    case MeshFormat::Obj: break;
+    }
+    return 100 + p * perPoint * 11 + t * 3 * 9 + q * 4 * 9;
+}
+
 void writeMesh(const std::string& path, const PolygonMesh& meshIn, MeshFormat format,
-    const std::vector<Vec3s>& normals, const std::vector<std::string>& inputs)
+    const std::vector<Vec3s>& normals, const std::vector<std::string>& inputs, Interrupter* interrupter)
 {
     validateMesh(path, meshIn, normals);
+    Progress progress(interrupter, ("writing " + path).c_str());
+    progress.beginStage(0.0, 1.0, expectedBytes(meshIn, format, !normals.empty()));
     PolygonMesh mesh;
     mesh.triangles = meshIn.triangles;
     mesh.quads = meshIn.quads;
     reverseWinding(mesh);
     mesh.points = meshIn.points;
     AtomicFile file(path, inputs);
-    ByteSink out(file);
+    ByteSink out(file, progress);
     switch (format) {
     case MeshFormat::PlyBinary:
         writePly(out, mesh, normals, true, path);
@@ -780,13 +800,14 @@ void writeMesh(const std::string& path, const PolygonMesh& meshIn, MeshFormat fo
         break;
     }
     out.flush();
+    progress.finish();
     file.commit();
 }
 
 void writeMesh(const std::string& path, const PolygonMesh& mesh, const std::vector<Vec3s>& normals,
-    const std::vector<std::string>& inputs)
+    const std::vector<std::string>& inputs, Interrupter* interrupter)
 {
-    writeMesh(path, mesh, meshFormatFromPath(path), normals, inputs);
+    writeMesh(path, mesh, meshFormatFromPath(path), normals, inputs, interrupter);
 }
 
 PolygonMesh readMesh(const std::string& path, std::vector<Vec3s>* normals)

@@ -22,6 +22,7 @@
 #include <cmath>
 #include <cstdint>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <vector>
 
@@ -577,15 +578,20 @@ template <typename BodyT> void forEachIndex(size_t count, bool threaded, const B
     if (threaded) {
         tbb::parallel_for(tbb::blocked_range<size_t>(0, count, 4), body);
     } else {
-        body(tbb::blocked_range<size_t>(0, count));
+        // In pieces, as the threaded loop, so that progress is reported as it goes.
+        for (size_t b = 0; b < count; b += 64) body(tbb::blocked_range<size_t>(b, std::min(count, b + 64)));
     }
 }
 
+/// The output leaves of one pass, owned until they are inserted (so that an interrupted or
+/// failed pass frees what it made).
+template <typename LeafT> using OutputLeaves = std::vector<std::unique_ptr<LeafT>>;
+
 template <typename TreeT>
-void insertLeaves(TreeT& tree, std::vector<typename TreeT::LeafNodeType*>& leaves)
+void insertLeaves(TreeT& tree, OutputLeaves<typename TreeT::LeafNodeType>& leaves)
 {
-    for (auto* leaf : leaves) {
-        if (leaf) tree.addLeaf(leaf);
+    for (auto& leaf : leaves) {
+        if (leaf) tree.addLeaf(leaf.release());
     }
     leaves.clear();
 }
@@ -864,6 +870,7 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
     BccGrid<TreeT> out(kSqrt2 * h, input.transform().indexToWorld(Vec3d(0.0)), in.background());
     if (!input.getName().empty()) out.setName(input.getName());
 
+    Progress progress(options.interrupter, "resampling to BCC");
     const InputStats<TreeT> stats = activeValueStats(in, options.threaded);
     if (!stats.any) return out;
     const double bg = double(in.background());
@@ -882,7 +889,8 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
             tables[a] = makeAxisTable(span.first, span.second, kSqrt2, outOffset, 0.0, kernel);
         }
         const std::array<const AxisTable*, 3> t{&tables[0], &tables[1], &tables[2]};
-        std::vector<LeafT*> leaves(origins.size(), nullptr);
+        progress.beginStage(li ? 0.5 : 0.05, li ? 0.95 : 0.5, origins.size());
+        OutputLeaves<LeafT> leaves(origins.size());
         forEachIndex(origins.size(), options.threaded, [&](const tbb::blocked_range<size_t>& r) {
             openvdb::tree::ValueAccessor<const TreeT> acc(in);
             Scratch<ValueT> scratch;
@@ -890,11 +898,13 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
             for (size_t i = r.begin(); i != r.end(); ++i) {
                 accum.reset();
                 accumulateSeparable(acc, t, origins[i], 1.0, accum, scratch);
-                leaves[i] = makeLeaf<LeafT>(origins[i], accum, clip, rounding, in.background());
+                leaves[i].reset(makeLeaf<LeafT>(origins[i], accum, clip, rounding, in.background()));
             }
+            progress.advance(r.size());
         });
         insertLeaves(out.grid(l).tree(), leaves);
     }
+    progress.beginStage(0.95, 1.0, 1);
     copyDescription(input, out.primary());
     copyDescription(input, out.secondary());
     if (input.getGridClass() == openvdb::GRID_LEVEL_SET) signedFloodFill(out);
@@ -968,6 +978,7 @@ typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
     out->setTransform(xform);
     out->setName(input.name());
 
+    Progress progress(options.interrupter, "resampling to Cartesian");
     InputStats<TreeT> stats = activeValueStats(inP, options.threaded);
     stats.join(activeValueStats(inS, options.threaded));
     if (!stats.any) return out;
@@ -989,7 +1000,8 @@ typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
     const std::array<const AxisTable*, 3> tP{&tablesP[0], &tablesP[1], &tablesP[2]};
     const std::array<const AxisTable*, 3> tS{&tablesS[0], &tablesS[1], &tablesS[2]};
 
-    std::vector<LeafT*> leaves(origins.size(), nullptr);
+    progress.beginStage(0.05, 0.95, origins.size());
+    OutputLeaves<LeafT> leaves(origins.size());
     forEachIndex(origins.size(), options.threaded, [&](const tbb::blocked_range<size_t>& r) {
         openvdb::tree::ValueAccessor<const TreeT> accP(inP), accS(inS);
         Scratch<ValueT> scratch;
@@ -1002,10 +1014,12 @@ typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
             } else {
                 accumulateBccPointwise(accP, accS, kernel.filter, origins[i], accum);
             }
-            leaves[i] = makeLeaf<LeafT>(origins[i], accum, clip, rounding, inP.background());
+            leaves[i].reset(makeLeaf<LeafT>(origins[i], accum, clip, rounding, inP.background()));
         }
+        progress.advance(r.size());
     });
     insertLeaves(out->tree(), leaves);
+    progress.beginStage(0.95, 1.0, 1);
     copyDescription(input.primary(), *out);
     if (input.primary().getGridClass() == openvdb::GRID_LEVEL_SET) signedFloodFill(*out);
     return out;

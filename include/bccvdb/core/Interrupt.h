@@ -66,6 +66,9 @@ public:
     void advance(std::uint64_t units = 1);
     /// Poll the interrupter without advancing; thread-safe. @throw InterruptedError
     void check();
+    /// Report 100% (the last chance to stop before the result is handed over).
+    /// @throw InterruptedError
+    void finish();
     /// True when there is an interrupter to report to.
     bool active() const { return mInterrupter != nullptr; }
 

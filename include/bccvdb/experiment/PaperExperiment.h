@@ -61,8 +61,9 @@ struct VolumeSweep {
 const std::vector<Method>& experimentMethods();
 
 /// @brief Sweep one volume under one convention and summarise it.
+/// @param interrupter  progress and cancellation of each method's sweep (Interrupt.h), or null
 VolumeSweep sweepVolume(const ExperimentVolume& volume, BoundaryConvention convention,
-    const std::vector<double>& isovalues);
+    const std::vector<double>& isovalues, Interrupter* interrupter = nullptr);
 
 /// @brief Summaries from per-isovalue counts (exposed for tests on hand-made counts).
 /// @details An isovalue counts for a method when both it and MC have at least one triangle.

@@ -86,6 +86,10 @@ private:
 /// a handler are left alone. SIGKILL cannot be caught; after it the temporary stays, hidden.
 void removeTemporariesOnInterrupt();
 
+/// @brief Remove every AtomicFile temporary still being written, from a program's own signal
+/// handler (async-signal-safe: unlink(2) only, no allocation, no lock).
+void removeTemporariesFromSignalHandler();
+
 /// @brief Write @a path atomically: call @a body with the open AtomicFile, then commit.
 /// @details If @a body throws, the temporary file is removed and the exception propagates.
 void writeFileAtomically(const std::string& path, const std::function<void(AtomicFile&)>& body,

@@ -5,6 +5,7 @@
 // writing reverses every face and reading reverses it back.
 #pragma once
 
+#include <bccvdb/core/Interrupt.h>
 #include <bccvdb/core/PolygonMesh.h>
 
 #include <openvdb/openvdb.h>
@@ -40,16 +41,20 @@ const char* meshFormatName(MeshFormat format);
 /// @param normals  optional per-vertex normals, one per point (or none); written by PLY (nx,ny,nz)
 ///                 and OBJ (vn); STL always stores facet normals computed from the triangles
 /// @param inputs   files being read, which must not be overwritten
+/// @param interrupter  progress and cancellation (Interrupt.h), or null; interrupted, the
+///                 target is left as it was and no temporary remains (InterruptedError)
 /// @note Values are written so that reading them back gives the same floats (PLY ASCII and OBJ
 ///       use the shortest decimal form that round-trips).
 /// @throw openvdb::ValueError if a face refers to a missing point, if @a normals has the wrong
 ///        size, or if the mesh is too large for the format; openvdb::IoError if writing fails
 void writeMesh(const std::string& path, const PolygonMesh& mesh, MeshFormat format,
-    const std::vector<openvdb::Vec3s>& normals = {}, const std::vector<std::string>& inputs = {});
+    const std::vector<openvdb::Vec3s>& normals = {}, const std::vector<std::string>& inputs = {},
+    Interrupter* interrupter = nullptr);
 
 /// @brief Write a mesh in the format its file name's extension says (see meshFormatFromPath).
 void writeMesh(const std::string& path, const PolygonMesh& mesh,
-    const std::vector<openvdb::Vec3s>& normals = {}, const std::vector<std::string>& inputs = {});
+    const std::vector<openvdb::Vec3s>& normals = {}, const std::vector<std::string>& inputs = {},
+    Interrupter* interrupter = nullptr);
 
 /// @brief Read a PLY (ascii, binary_little_endian or binary_big_endian) or OBJ mesh, chosen by
 ///        the file's content (PLY starts with "ply") rather than its name.

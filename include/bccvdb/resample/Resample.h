@@ -4,6 +4,7 @@
 #pragma once
 
 #include <bccvdb/core/BccGrid.h>
+#include <bccvdb/core/Interrupt.h>
 
 #include <openvdb/openvdb.h>
 
@@ -92,6 +93,9 @@ struct ResampleOptions {
     openvdb::CoordBBox cartesianBox;
     /// Run on several threads (TBB). The result does not depend on the thread count.
     bool threaded = true;
+    /// Progress and cancellation (Interrupt.h); null for none. Called from the worker threads.
+    /// Interrupted, a resampling throws InterruptedError and frees every leaf it made.
+    Interrupter* interrupter = nullptr;
 };
 
 // ---------------------------------------------------------------------------------------------
