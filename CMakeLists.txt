@@ -82,7 +82,9 @@ target_include_directories(vdb_bcc_args PUBLIC ${CMAKE_CURRENT_SOURCE_DIR}/houdi
 # The actions (vdb_bcc_*.cc) are a library of their own, so that the tests can check the real
 # action table; vdb_bcc.cc is the main().
 file(GLOB VDB_BCC_ACTION_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/houdini_free_tools/vdb_bcc_*.cc)
-add_library(vdb_bcc_actions STATIC ${VDB_BCC_ACTION_SOURCES} houdini_free_tools/TerminalProgress.cc)
+# An object library, so that every action's registration is linked (a static library would drop
+# the files nothing refers to by name).
+add_library(vdb_bcc_actions OBJECT ${VDB_BCC_ACTION_SOURCES} houdini_free_tools/TerminalProgress.cc)
 target_link_libraries(vdb_bcc_actions PUBLIC bccvdb vdb_bcc_args)
 add_executable(vdb_bcc houdini_free_tools/vdb_bcc.cc)
 target_link_libraries(vdb_bcc PRIVATE vdb_bcc_actions)

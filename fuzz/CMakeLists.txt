@@ -35,8 +35,8 @@ bccvdb_add_fuzzer(fuzz_raw)
 bccvdb_add_fuzzer(fuzz_vdb)
 bccvdb_add_fuzzer(fuzz_extract)
 # The command line: the real action table from the tool's sources (all but its main()).
-bccvdb_add_fuzzer(fuzz_args ${BCCVDB_TOOL_DIR}/vdb_bcc_actions.cc ${BCCVDB_TOOL_DIR}/vdb_bcc_compare.cc
-    ${BCCVDB_TOOL_DIR}/TerminalProgress.cc)
+# (the same list as the tool's vdb_bcc_actions library, compiled here with the fuzzer's coverage).
+bccvdb_add_fuzzer(fuzz_args ${VDB_BCC_ACTION_SOURCES} ${BCCVDB_TOOL_DIR}/TerminalProgress.cc)
 target_link_libraries(fuzz_args PRIVATE vdb_bcc_args)
 
 # Writes the seed corpora (fuzz/make_corpus.sh runs it): small files made by the library.

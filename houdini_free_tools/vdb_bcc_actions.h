@@ -1,11 +1,18 @@
-// vdb_bcc_actions.h: the actions of vdb_bcc and the state they pass along the command line.
+// vdb_bcc_actions.h: the state vdb_bcc's actions pass along the command line, the action
+// registry, and what the actions share.
 #pragma once
 
+#include "TerminalProgress.h"
 #include "ToolArgs.h"
 
 #include <bccvdb/core/BccGrid.h>
 #include <bccvdb/core/PolygonMesh.h>
+#include <bccvdb/experiment/PaperExperiment.h>
+#include <bccvdb/extract/Extract.h>
 #include <bccvdb/resample/Resample.h>
+
+#include <chrono>
+#include <filesystem>
 
 #include <optional>
 #include <string>
@@ -40,9 +47,38 @@ struct ToolState {
     ToolVolume& current(const std::string& action);
 };
 
+// ---------------------------------------------------------------------------------------------
+// The action registry. Each action lives in its own file, vdb_bcc_<action>.cc, which defines its
+// handler and registers it with its spec at namespace scope:
+//
+//     const ActionRegistration registration{80, {"mesh", "extract an isosurface ...", {options...}, false},
+//         actionMesh};
+//
+// The registration takes the handler, so an action declared without one does not compile, and
+// adding an action touches that one file (the action sources are an object library, so every
+// registration is linked).
+
+using ActionHandler = void (*)(const Action&, ToolState&);
+
+/// @brief One action: what the command line accepts and what it does.
+struct ActionDefinition {
+    int rank;            ///< position in the help (ascending)
+    ActionSpec spec;
+    ActionHandler run;
+};
+
+/// Registers one action before main() runs.
+struct ActionRegistration {
+    ActionRegistration(int rank, ActionSpec spec, ActionHandler run);
+};
+
+/// Every registered action, by rank.
+const std::vector<ActionDefinition>& actionRegistry();
+/// Their specs, for the parser and the help.
 const std::vector<ActionSpec>& actionSpecs();
 /// The built-in default job (no arguments): the paper's experiment on every shipped volume.
 std::vector<std::string> defaultArguments();
+/// Run the registered handler of @a action.
 void runAction(const Action& action, ToolState& state);
 
 /// @brief Resample @a v's Cartesian grid to BCC (or its BCC samples to Cartesian) in the stored
@@ -51,15 +87,67 @@ void runAction(const Action& action, ToolState& state);
 void resampleVolumeToBcc(ToolVolume& v, ResampleOptions options);
 void resampleVolumeToCartesian(ToolVolume& v, ResampleOptions options);
 
-/// The filter= option of @a action (kaiser by default), or a UsageError with "did you mean".
-ResampleFilter filterOption(const Action& action);
+// ---------------------------------------------------------------------------------------------
+// What the actions share
 
-/// -compare: volumeToMesh against the BCC methods on the current volume (vdb_bcc_compare.cc).
-void actionCompare(const Action& action, ToolState& state);
-/// The options -compare accepts, for the action table.
-std::vector<OptionSpec> compareOptions();
-/// The filter= option, declared with the library's filter names; @a help says what it is for.
+/// The option values were checked against the library's names when the command line was
+/// parsed; these turn them into values (a UsageError only for a caller that skipped the parser).
+ResampleFilter filterOption(const Action& action); ///< filter= (kaiser)
+Method methodOption(const Action& action, Method fallback); ///< method=
+Boundary boundaryOption(const Action& action); ///< boundary= (active)
+std::vector<BoundaryConvention> conventionsOption(const Action& action); ///< boundary= of sweeps (all)
+
+/// Option declarations with the library's names as their choices.
 OptionSpec filterSpec(const std::string& help);
+std::vector<std::string> methodNames();
+std::vector<std::string> filterNames();
+std::vector<std::string> boundaryNames();
+std::vector<std::string> conventionNames();
+const std::vector<std::string>& latticeNames(); ///< cartesian, bcc, both
+/// "a | b | c", for option help.
+std::string alternatives(const std::vector<std::string>& names);
+
+double seconds(std::chrono::steady_clock::time_point t0); ///< since @a t0
+std::string lowerExtension(const std::string& path);      ///< ".vdb", lower case
+std::string dimsText(const openvdb::CoordBBox& box);      ///< "64x64x64", or "empty"
+std::string bccDimsText(const BccFloatGrid& g);           ///< the Eq. 7 layout's "45x45x90"
+/// Minimum and maximum of the active values ({0,0} when there are none).
+std::pair<float, float> activeRange(const openvdb::FloatGrid& grid);
+bool allIntegers(const openvdb::FloatGrid& grid);
+
+/// The Cartesian grid of @a v: its float copy for the actions, and the grid itself kept for
+/// -write when its values are of another type.
+void setCartesian(ToolVolume& v, const openvdb::GridBase::Ptr& grid);
+
+/// @brief The folders the default job reads real volumes from, in order: data=DIR alone when it
+/// is given (and must exist); otherwise $BCCVDB_DATA, the project's own data/ (what
+/// scripts/setup.sh obtains) and the shared data beside a development checkout, each both where
+/// the binary is (build/bin/../../) and where the tool runs. @a missing gets the folders looked
+/// for and not found, by the name a user knows them by.
+std::vector<std::filesystem::path> findDataFolders(const Action& a, std::vector<std::string>& missing);
+
+/// The paper's experiment on one tool volume: @a v resampled to BCC first if it has no BCC samples.
+ExperimentVolume toExperiment(ToolVolume& v, ResampleFilter filter, Interrupter* interrupter);
+/// Sweep every volume under every convention, writing each volume's report and plots into @a out.
+void runSweeps(const ToolState& state, const std::vector<ExperimentVolume>& vols,
+    const std::vector<BoundaryConvention>& convs, const std::string& out, std::vector<VolumeSweep>& all);
+
+/// While it lives, the progress line of @a state's interrupter names @a label before the
+/// library's operation ("neghip (open): sweeping 255 isovalues with mt  42% ...").
+struct ProgressLabel {
+    Interrupter* interrupter;
+    ProgressLabel(const ToolState& state, const std::string& label) : interrupter(state.interrupter)
+    {
+        if (auto* t = dynamic_cast<TerminalProgress*>(interrupter)) t->setLabel(label);
+    }
+    ~ProgressLabel()
+    {
+        if (auto* t = dynamic_cast<TerminalProgress*>(interrupter)) t->setLabel({});
+    }
+};
+
+/// The options -compare accepts (vdb_bcc_compare.cc).
+std::vector<OptionSpec> compareOptions();
 
 } // namespace tool
 } // namespace bccvdb

@@ -427,5 +427,14 @@ void actionCompare(const Action& a, ToolState& state)
     state.mesh = std::move(rows.back().mesh);
 }
 
+namespace {
+
+const ActionRegistration registration{120,
+    {"compare", "mesh the current volume with OpenVDB's volumeToMesh and with BCC methods, side by side",
+        compareOptions(), false},
+    actionCompare};
+
+} // namespace
+
 } // namespace tool
 } // namespace bccvdb

@@ -85,3 +85,22 @@ TEST(ToolOptions, TheToolRefusesEachMistypedValueInOneLineWithExitTwo)
         }
     }
 }
+
+TEST(ActionRegistry, EveryActionIsRegisteredOnceWithItsHandler)
+{
+    using namespace bccvdb::tool;
+    std::set<std::string> names;
+    std::set<int> ranks;
+    for (const ActionDefinition& d : actionRegistry()) {
+        EXPECT_TRUE(names.insert(d.spec.name).second) << "-" << d.spec.name << " is registered twice";
+        EXPECT_TRUE(ranks.insert(d.rank).second) << "-" << d.spec.name << " shares its rank " << d.rank;
+        EXPECT_NE(d.run, nullptr) << d.spec.name;
+        EXPECT_FALSE(d.spec.help.empty()) << d.spec.name;
+    }
+    // The actions the README documents, each from its own file (an object library links them all).
+    for (const char* a : {"read", "write", "ml", "sphere", "tobcc", "tocart", "info", "mesh", "theory", "sweep",
+             "paper", "compare", "limit", "help"}) {
+        EXPECT_EQ(names.count(a), 1u) << "-" << a << " is not registered";
+    }
+    EXPECT_EQ(actionSpecs().size(), actionRegistry().size());
+}

@@ -1,0 +1,90 @@
+// vdb_bcc_mesh.cc: the -mesh action (extract an isosurface of the current volume).
+#include "vdb_bcc_actions.h"
+
+#include <bccvdb/extract/Extract.h>
+
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+namespace bccvdb {
+namespace tool {
+
+namespace {
+
+void actionMesh(const Action& a, ToolState& state)
+{
+    ToolVolume& v = state.current("mesh");
+    const Method m = methodOption(a, v.bcc ? Method::MMH : Method::MC);
+    // Like vdb_tool's -ls2mesh and -fog2mesh: a level set's surface is at 0, a fog volume's at
+    // 0.5; any other grid needs the isovalue said.
+    const bool meshesCartesian = m == Method::MC ? v.cartesian != nullptr : !v.bcc;
+    const openvdb::GridClass cls =
+        meshesCartesian ? v.cartesian->getGridClass() : v.bcc->primary().getGridClass();
+    if (!a.has("iso") && cls != openvdb::GRID_LEVEL_SET && cls != openvdb::GRID_FOG_VOLUME) {
+        throw UsageError("-mesh: give the isovalue, iso=VALUE ('" + v.name +
+                         "' is neither a level set, meshed at 0 by default, nor a fog volume, at 0.5)");
+    }
+    const double iso = a.getDouble("iso", cls == openvdb::GRID_LEVEL_SET ? 0.0 : 0.5);
+    ExtractionOptions opt;
+    opt.boundary = boundaryOption(a);
+    opt.threads = a.getInt("threads", 0);
+    opt.countVisitedCells = true; // reported below
+    opt.interrupter = state.interrupter;
+    const ProgressLabel label(state, v.name);
+    ExtractionResult result;
+    const auto t0 = std::chrono::steady_clock::now();
+    float lo = 0, hi = 0;
+    if (m == Method::MC) {
+        if (!v.cartesian) {
+            throw UsageError("-mesh: method=mc meshes a Cartesian grid, but '" + v.name +
+                             "' is a BCC volume (use a BCC method, or -tocart first)");
+        }
+        if (v.cartesian->activeVoxelCount() == 0) throw openvdb::ValueError("'" + v.name + "' is empty");
+        std::tie(lo, hi) = activeRange(*v.cartesian);
+        result = marchingCubes(*v.cartesian, iso, opt);
+    } else {
+        if (!v.bcc) {
+            throw UsageError(std::string("-mesh: method=") + methodName(m) + " meshes a BCC volume, but '" +
+                             v.name + "' is Cartesian (use method=mc, or -tobcc first)");
+        }
+        if (v.bcc->activeSampleCount() == 0) throw openvdb::ValueError("'" + v.name + "' is empty");
+        std::tie(lo, hi) = v.bcc->valueRange();
+        result = extractIsosurface(*v.bcc, iso, m, opt);
+    }
+    state.mesh = std::move(result.mesh);
+    const ExtractionStats& st = result.stats;
+    std::ostringstream isoText;
+    isoText << iso;
+    state.meshName = v.name + " " + methodName(m) + " iso=" + isoText.str();
+    if ((iso <= lo || iso > hi) && state.mesh->empty()) {
+        // Almost always a mistyped isovalue or the wrong volume: say so rather than hand on an
+        // empty mesh. (Beyond the active values a surface can still exist, against the
+        // background, under the default boundary rule; then the mesh is kept.)
+        std::ostringstream os;
+        os << "-mesh: isovalue " << iso << " lies outside the values [" << lo << ", " << hi << "] of '"
+           << v.name << "': there is no surface";
+        state.mesh.reset();
+        state.meshName.clear();
+        throw openvdb::ValueError(os.str());
+    }
+    std::cout << "mesh " << state.meshName << ": " << st.cellsVisited << " cells visited, "
+              << st.cellsIntersected << " intersected, " << st.triangles << " triangles, "
+              << st.points << " points, " << std::fixed << std::setprecision(3)
+              << st.trianglesPerCell() << " triangles/cell, " << seconds(t0) << " s\n";
+    std::cout.unsetf(std::ios::fixed);
+}
+
+const ActionRegistration registration{80,
+    {"mesh", "extract an isosurface of the current volume",
+        {choiceOption("method", alternatives(methodNames()) + " (mmh for BCC, mc for Cartesian)", methodNames()),
+            numberOption("iso", "isovalue (default: 0 for a level set, 0.5 for a fog volume; others need it)"),
+            choiceOption("boundary", alternatives(boundaryNames()) + " (active)", boundaryNames()),
+            integerOption("threads", "worker threads, 0 = all (0)")},
+        false},
+    actionMesh};
+
+} // namespace
+
+} // namespace tool
+} // namespace bccvdb

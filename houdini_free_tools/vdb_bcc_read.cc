@@ -1,0 +1,113 @@
+// vdb_bcc_read.cc: the -read action (read a .vdb (every BCC volume and scalar grid) or a .raw volume).
+#include "vdb_bcc_actions.h"
+
+#include <bccvdb/io/RawIO.h>
+#include <bccvdb/io/VdbIO.h>
+
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace bccvdb {
+namespace tool {
+
+namespace {
+
+void actionRead(const Action& a, ToolState& state)
+{
+    if (a.files.size() != 1) throw UsageError("-read takes exactly one file");
+    const std::string path = a.files[0];
+    if (!fs::exists(path)) throw openvdb::IoError("cannot read " + path + ": no such file");
+    state.inputs.push_back(path);
+    const std::string ext = lowerExtension(path);
+    const std::string stem = fs::path(path).stem().string();
+    if (ext == ".vdb") {
+        const VdbContents contents = readVdb(path);
+        const std::string want = a.get("grid");
+        // A BCC volume and a Cartesian grid of the same name are one volume with both lattices,
+        // as -tobcc or -tocart made it before -write: BCC methods take the one, mc the other.
+        std::vector<bool> joined(contents.cartesian.size(), false);
+        size_t added = 0;
+        for (size_t b = 0; b < contents.bcc.size(); ++b) {
+            const BccFloatGrid& g = contents.bcc[b];
+            if (!want.empty() && g.name() != want) continue;
+            ToolVolume v;
+            v.name = g.name();
+            v.bcc = g;
+            v.bccDouble = contents.bccDouble[b];
+            v.bccSource = "read from " + path;
+            for (size_t i = 0; i < contents.cartesian.size(); ++i) {
+                if (!joined[i] && contents.cartesian[i]->getName() == g.name()) {
+                    setCartesian(v, contents.cartesian[i]);
+                    joined[i] = true;
+                    break;
+                }
+            }
+            v.integerValued = (!v.cartesian || allIntegers(*v.cartesian)) && allIntegers(v.bcc->primary()) &&
+                              allIntegers(v.bcc->secondary());
+            state.volumes.push_back(std::move(v));
+            ++added;
+        }
+        for (size_t i = 0; i < contents.cartesian.size(); ++i) {
+            const auto& base = contents.cartesian[i];
+            if (joined[i] || (!want.empty() && base->getName() != want)) continue;
+            ToolVolume v;
+            v.name = base->getName().empty() ? stem : base->getName();
+            setCartesian(v, base);
+            v.integerValued = allIntegers(*v.cartesian);
+            state.volumes.push_back(std::move(v));
+            ++added;
+        }
+        if (added == 0) {
+            if (!want.empty()) throw openvdb::LookupError(path + " has no volume named '" + want + "'");
+            throw openvdb::ValueError(path + " holds no scalar grid");
+        }
+        return;
+    }
+    if (ext != ".raw") {
+        throw UsageError("-read: cannot tell the format of '" + path + "' (use .vdb or .raw)");
+    }
+    RawFormat fmt;
+    if (auto fromName = rawFormatFromFileName(path)) fmt = *fromName;
+    if (a.has("dims")) fmt.dims = parseRawDims(a.get("dims"));
+    if (a.has("type")) fmt.type = parseRawType(a.get("type"));
+    if (fmt.dims == openvdb::Coord(0)) {
+        throw UsageError("-read: give dims=X,Y,Z for " + path + " (its name does not say them)");
+    }
+    const std::string lattice = a.get("lattice", "cartesian");
+    const double spacing = a.getDouble("spacing", 1.0);
+    ToolVolume v;
+    v.name = stem.substr(0, stem.find('_'));
+    v.integerValued = fmt.type != RawType::Float32;
+    if (lattice == "cartesian") {
+        v.cartesian = readRawCartesian(path, fmt.dims, fmt.type, spacing);
+        v.cartesian->setName(v.name);
+    } else if (lattice == "bcc") {
+        v.bcc = readRawBcc(path, fmt.dims, fmt.type, spacing);
+        v.bcc->setName(v.name);
+        v.bccSource = "read (Eq. 7 layout)";
+    } else {
+        throw UsageError("-read: lattice=" + lattice + " is not cartesian or bcc");
+    }
+    state.volumes.push_back(std::move(v));
+}
+
+void checkRawType(const std::string& t) { parseRawType(t); }
+
+const ActionRegistration registration{10,
+    {"read", "read a .vdb (every BCC volume and scalar grid) or a .raw volume",
+        {checkedOption("dims", "X,Y,Z of a raw file (default: from a name like neghip_64x64x64_uint8.raw)",
+             [](const std::string& t) { parseRawDims(t); }),
+            checkedOption("type", "uint8 | uint16 | float32 of a raw file", checkRawType),
+            choiceOption("lattice", "cartesian | bcc (raw in the Eq. 7 layout) (cartesian)", {"cartesian", "bcc"}),
+            numberOption("spacing", "voxel size h, or BCC spacing T, in world units (1)"),
+            {"grid", "read only the volume or grid of this name", {}, {}}},
+        true},
+    actionRead};
+
+} // namespace
+
+} // namespace tool
+} // namespace bccvdb

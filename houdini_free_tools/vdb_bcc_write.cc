@@ -1,0 +1,92 @@
+// vdb_bcc_write.cc: the -write action (write volumes (.vdb, .raw) or the last mesh (.ply, .obj, .stl)).
+#include "vdb_bcc_actions.h"
+
+#include <bccvdb/io/MeshIO.h>
+#include <bccvdb/io/RawIO.h>
+#include <bccvdb/io/VdbIO.h>
+
+#include <iomanip>
+#include <iostream>
+#include <sstream>
+
+namespace fs = std::filesystem;
+
+namespace bccvdb {
+namespace tool {
+
+namespace {
+
+void actionWrite(const Action& a, ToolState& state)
+{
+    if (a.files.size() != 1) throw UsageError("-write takes exactly one file");
+    const std::string path = a.files[0];
+    const std::string ext = lowerExtension(path);
+    if (ext == ".ply" || ext == ".obj" || ext == ".stl") {
+        if (!state.mesh) throw UsageError("-write " + path + ": there is no mesh yet (use -mesh first)");
+        MeshFormat format = meshFormatFromPath(path);
+        if (format == MeshFormat::PlyBinary && a.get("format", "binary") == "ascii") format = MeshFormat::PlyAscii;
+        writeMesh(path, *state.mesh, format, {}, state.inputs, state.interrupter);
+        std::cout << "wrote " << path << ": " << state.mesh->points.size() << " points, "
+                  << state.mesh->triangleCount() << " triangles\n";
+        return;
+    }
+    if (state.volumes.empty()) throw UsageError("-write " + path + ": there is no volume yet");
+    if (ext == ".vdb") {
+        const std::string lattice = a.get("lattice", "both");
+        // Every grid in its own value type: double BCC pairs as double, Cartesian grids as read.
+        VdbOutput out;
+        for (const ToolVolume& v : state.volumes) {
+            if (v.bcc && lattice != "cartesian") {
+                if (v.bccDouble) out.bccDouble.push_back(*v.bccDouble);
+                else out.bcc.push_back(*v.bcc);
+            }
+            if (v.cartesian && lattice != "bcc") {
+                if (v.cartesianStored) out.cartesian.push_back(v.cartesianStored);
+                else out.cartesian.push_back(v.cartesian);
+            }
+        }
+        const size_t bccCount = out.bcc.size() + out.bccDouble.size();
+        if (bccCount == 0 && out.cartesian.empty()) {
+            throw UsageError("-write " + path + ": no volume has a " + lattice + " lattice to write");
+        }
+        writeVdb(path, out, state.inputs);
+        std::cout << "wrote " << path << ": " << bccCount << " BCC volume(s), " << out.cartesian.size()
+                  << " Cartesian grid(s)\n";
+        return;
+    }
+    if (ext == ".raw") {
+        const ToolVolume& v = state.volumes.back();
+        const RawType type = parseRawType(a.get("type", v.integerValued ? "uint8" : "float32"));
+        const std::string lattice = a.get("lattice", v.bcc ? "bcc" : "cartesian");
+        if (lattice == "both") {
+            throw UsageError("-write " + path + ": a .raw file holds one lattice (lattice=bcc or cartesian)");
+        }
+        if (lattice == "bcc") {
+            if (!v.bcc) throw UsageError("-write: the current volume has no BCC samples (use -tobcc)");
+            const InterleavedExtent e = writeRawBcc(path, *v.bcc, type, InterleavedExtent(), state.inputs);
+            std::cout << "wrote " << path << ": " << e.nx << "x" << e.ny << "x" << e.nz << " "
+                      << rawTypeName(type) << " (Eq. 7 layout)\n";
+        } else {
+            if (!v.cartesian) throw UsageError("-write: the current volume has no Cartesian grid (use -tocart)");
+            const openvdb::CoordBBox box = writeRawCartesian(path, *v.cartesian, type, state.inputs);
+            std::cout << "wrote " << path << ": " << dimsText(box) << " " << rawTypeName(type) << "\n";
+        }
+        return;
+    }
+    throw UsageError("-write: cannot tell the format of '" + path + "' (.vdb, .raw, .ply, .obj, .stl)");
+}
+
+void checkRawType(const std::string& t) { parseRawType(t); }
+
+const ActionRegistration registration{20,
+    {"write", "write volumes (.vdb, .raw) or the last mesh (.ply, .obj, .stl)",
+        {checkedOption("type", "raw sample type uint8 | uint16 | float32", checkRawType),
+            choiceOption("lattice", ".vdb: both | bcc | cartesian (both); .raw: bcc | cartesian", latticeNames()),
+            choiceOption("format", "ply: binary | ascii (binary)", {"binary", "ascii"})},
+        true},
+    actionWrite};
+
+} // namespace
+
+} // namespace tool
+} // namespace bccvdb
