@@ -39,6 +39,7 @@
 //   median of 5, timed in the same run) as the practical limit.
 //   Output bytes: points·12 + triangles·12 + quads·16 (a quad counts as two triangles).
 //   -check compares the 1- and 2-thread meshes of every bccvdb row (hash of points and faces).
+#include <bccvdb/analysis/Measurement.h>
 #include <bccvdb/extract/Extract.h>
 #include <bccvdb/io/RawIO.h>
 #include <bccvdb/resample/Resample.h>
@@ -162,40 +163,7 @@ void operator delete[](void* p, const std::nothrow_t&) noexcept { release(p); }
 namespace {
 
 using namespace bccvdb;
-using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point t0)
-{
-    return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-double median(std::vector<double> v)
-{
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-long long statusKiB(const char* field)
-{
-    std::ifstream in("/proc/self/status");
-    std::string line;
-    const size_t len = std::strlen(field);
-    while (std::getline(in, line)) {
-        if (line.compare(0, len, field) == 0) return std::atoll(line.c_str() + len + 1);
-    }
-    return -1;
-}
-
-bool resetHighWaterMark()
-{
-    std::ofstream f("/proc/self/clear_refs");
-    if (!f) return false;
-    f << "5";
-    f.close();
-    return bool(f);
-}
+using Clock = MeasureClock;
 
 // ---------------------------------------------------------------------------------------------
 // What one run of an extractor gives back (the mesh is dropped after the clock stops).
@@ -248,14 +216,6 @@ struct Row {
     bool deterministic = true;
     bool checked = false;
 };
-
-template<typename TreeT>
-std::uint64_t leafBytes(const TreeT& tree)
-{
-    using LeafT = typename TreeT::LeafNodeType;
-    return tree.leafCount() * (LeafT::SIZE * sizeof(typename TreeT::ValueType) +
-                                  sizeof(typename LeafT::NodeMaskType));
-}
 
 Row volumeToMeshRow(const std::string& input, openvdb::FloatGrid::ConstPtr grid, double iso)
 {
@@ -352,17 +312,14 @@ double timeOnce(Row& r, int threads, MeshSummary* out = nullptr)
 
 void measureMemory(Row& r)
 {
-    malloc_trim(0);
-    const bool hwm = resetHighWaterMark();
-    const long long rss0 = statusKiB("VmRSS:");
-    gLive.store(0);
-    gPeak.store(0);
-    gCounting.store(true);
-    r.run(2, false);
-    gCounting.store(false);
-    const long long hwm1 = statusKiB("VmHWM:");
+    r.rssMiB = peakResidentGrowthMiB([&] {
+        gLive.store(0);
+        gPeak.store(0);
+        gCounting.store(true);
+        r.run(2, false);
+        gCounting.store(false);
+    });
     r.heapMiB = double(gPeak.load()) / (1 << 20);
-    r.rssMiB = hwm && rss0 >= 0 && hwm1 >= 0 ? double(hwm1 - rss0) / 1024.0 : -1.0;
 }
 
 void measure(std::vector<Row>& rows, const Settings& s)
@@ -421,30 +378,29 @@ void printTable(const std::string& title, const std::vector<Row>& rows, const Se
     }
     std::printf("\n%s  (median of %d runs after a warm-up; ratios against volumeToMesh in this run)\n",
         title.c_str(), s.reps);
-    std::printf("%-13s %-16s %9s %9s %6s %6s %6s %10s %9s %9s %8s %6s %8s %8s %7s %13s%s\n",
-        "method", "input", "t1 ms", "t2 ms", "t1/t2", "r1", "r2", "triangles", "points",
-        "heap MiB", "rss MiB", "mem r", "out MiB", "in MiB", "GB/s", "memcpy GB/s", s.check ? " det" : "");
+    std::vector<std::string> header = {"method", "input", "t1 ms", "t2 ms", "t1/t2", "r1", "r2", "triangles",
+        "points", "heap MiB", "rss MiB", "mem r", "out MiB", "in MiB", "GB/s", "memcpy GB/s"};
+    if (s.check) header.push_back("det");
+    TextTable table(header);
+    using C = TextTable;
     for (const Row& r : rows) {
         const double t1 = median(r.t1), t2 = median(r.t2);
         const double rt1 = ref && !ref->t1.empty() ? t1 / median(ref->t1) : 0.0;
         const double rt2 = ref ? t2 / median(ref->t2) : 0.0;
         const double rm = ref && ref->heapMiB > 0 ? r.heapMiB / ref->heapMiB : 0.0;
         const auto mc = memcpyBandwidth(r.inputBytes);
-        char t1s[32] = "-", sp[32] = "-", r1s[32] = "-";
-        if (!r.t1.empty()) {
-            std::snprintf(t1s, sizeof t1s, "%.1f", 1e3 * t1);
-            std::snprintf(sp, sizeof sp, "%.2f", t1 / t2);
-            std::snprintf(r1s, sizeof r1s, "%.2f", rt1);
-        }
-        char memcpys[32];
-        std::snprintf(memcpys, sizeof memcpys, "%.1f/%.1f", mc.first, mc.second);
-        std::printf("%-13s %-16s %9s %9.1f %6s %6s %6.2f %10llu %9llu %9.1f %8.1f %6.2f %8.1f %8.1f %7.2f %13s%s\n",
-            r.label.c_str(), r.input.c_str(), t1s, 1e3 * t2, sp, r1s, rt2,
-            (unsigned long long)r.out.triangles, (unsigned long long)r.out.points, r.heapMiB, r.rssMiB,
-            rm, double(r.out.outputBytes) / (1 << 20), double(r.inputBytes) / (1 << 20),
-            double(r.inputBytes) / t2 * 1e-9, memcpys,
-            !s.check ? "" : (!r.checked ? "  -" : (r.deterministic ? "  yes" : "  NO")));
+        const bool one = !r.t1.empty();
+        std::vector<std::string> row = {r.label, r.input, one ? C::cell("%.1f", 1e3 * t1) : "-",
+            C::cell("%.1f", 1e3 * t2), one ? C::cell("%.2f", t1 / t2) : "-", one ? C::cell("%.2f", rt1) : "-",
+            C::cell("%.2f", rt2), C::cell("%llu", (unsigned long long)r.out.triangles),
+            C::cell("%llu", (unsigned long long)r.out.points), C::cell("%.1f", r.heapMiB), C::cell("%.1f", r.rssMiB),
+            C::cell("%.2f", rm), C::cell("%.1f", double(r.out.outputBytes) / (1 << 20)),
+            C::cell("%.1f", double(r.inputBytes) / (1 << 20)), C::cell("%.2f", double(r.inputBytes) / t2 * 1e-9),
+            C::cell("%.1f/%.1f", mc.first, mc.second)};
+        if (s.check) row.push_back(!r.checked ? "-" : (r.deterministic ? "yes" : "NO"));
+        table.add(std::move(row));
     }
+    table.print();
     std::fflush(stdout);
 }
 

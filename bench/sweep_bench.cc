@@ -9,6 +9,7 @@
 // one extraction at each of three isovalues (the quartiles of the isovalues that have a
 // surface), then the ratio sweep / extraction. Every figure is the median of `runs` runs after a
 // warm-up, all in this process, at the default thread count; the ratios are what to read.
+#include <bccvdb/analysis/Measurement.h>
 #include <bccvdb/extract/Extract.h>
 #include <bccvdb/io/RawIO.h>
 #include <bccvdb/resample/Resample.h>
@@ -30,26 +31,6 @@ namespace fs = std::filesystem;
 using namespace bccvdb;
 
 namespace {
-
-double median(std::vector<double> v)
-{
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-/// Median wall time in milliseconds of `runs` calls after one warm-up call.
-double medianMs(int runs, const std::function<void()>& f)
-{
-    f();
-    std::vector<double> t;
-    for (int r = 0; r < runs; ++r) {
-        const auto t0 = std::chrono::steady_clock::now();
-        f();
-        t.push_back(std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - t0).count());
-    }
-    return median(t);
-}
 
 struct Volume {
     std::string name;
@@ -82,19 +63,19 @@ void benchVolume(const Volume& v, int runs, std::vector<double>& mmhRatios, std:
     // One mmh extraction at each probe isovalue: the unit the target is measured in.
     std::vector<double> mmhExtract;
     for (double iso : probe) {
-        mmhExtract.push_back(medianMs(runs, [&] { (void)extractIsosurface(v.bcc, iso, Method::MMH); }));
+        mmhExtract.push_back(1e3 * medianSeconds(runs, [&] { (void)extractIsosurface(v.bcc, iso, Method::MMH); }));
     }
     const double unit = median(mmhExtract);
     double allSweeps = 0.0;
     for (Method m : {Method::MC, Method::MT, Method::MMO, Method::MMH, Method::MO}) {
         const bool cart = m == Method::MC;
-        const double sweep = medianMs(runs, [&] {
+        const double sweep = 1e3 * medianSeconds(runs, [&] {
             if (cart) (void)sweepIsovaluesCartesian(*v.cartesian, isos);
             else (void)sweepIsovalues(v.bcc, m, isos);
         });
         std::vector<double> extract;
         for (double iso : probe) {
-            extract.push_back(medianMs(runs, [&] {
+            extract.push_back(1e3 * medianSeconds(runs, [&] {
                 if (cart) (void)marchingCubes(*v.cartesian, iso);
                 else (void)extractIsosurface(v.bcc, iso, m);
             }));

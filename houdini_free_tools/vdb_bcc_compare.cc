@@ -6,6 +6,7 @@
 #include "vdb_bcc_actions.h"
 
 #include <bccvdb/extract/Extract.h>
+#include <bccvdb/analysis/Measurement.h>
 #include <bccvdb/analysis/MeshError.h>
 #include <bccvdb/analysis/OpenVdbMesher.h>
 #include <bccvdb/io/MeshIO.h>
@@ -35,65 +36,7 @@ namespace tool {
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point t0)
-{
-    return std::chrono::duration<double>(Clock::now() - t0).count();
-}
-
-double median(std::vector<double> v)
-{
-    if (v.empty()) return 0.0;
-    std::sort(v.begin(), v.end());
-    const size_t n = v.size();
-    return n % 2 ? v[n / 2] : 0.5 * (v[n / 2 - 1] + v[n / 2]);
-}
-
-long long statusKiB(const char* field)
-{
-    std::ifstream in("/proc/self/status");
-    std::string line;
-    const size_t len = std::string(field).size();
-    while (std::getline(in, line)) {
-        if (line.compare(0, len, field) == 0) return std::atoll(line.c_str() + len + 1);
-    }
-    return -1;
-}
-
-/// Peak RSS growth of @a fn in MiB (VmHWM after resetting it through /proc/self/clear_refs),
-/// or a negative number where the kernel does not offer that.
-double rssPeakMiB(const std::function<void()>& fn)
-{
-    malloc_trim(0);
-    bool reset = false;
-    {
-        std::ofstream f("/proc/self/clear_refs");
-        if (f) {
-            f << "5";
-            f.close();
-            reset = bool(f);
-        }
-    }
-    const long long before = statusKiB("VmRSS:");
-    fn();
-    const long long peak = statusKiB("VmHWM:");
-    return reset && before >= 0 && peak >= 0 ? double(peak - before) / 1024.0 : -1.0;
-}
-
-template<typename TreeT>
-std::uint64_t leafBytes(const TreeT& tree)
-{
-    using LeafT = typename TreeT::LeafNodeType;
-    return tree.leafCount() *
-           (LeafT::SIZE * sizeof(typename TreeT::ValueType) + sizeof(typename LeafT::NodeMaskType));
-}
-
-std::uint64_t meshBytes(const PolygonMesh& m)
-{
-    return m.points.size() * sizeof(openvdb::Vec3s) + m.triangles.size() * sizeof(openvdb::Vec3I) +
-           m.quads.size() * sizeof(openvdb::Vec4I);
-}
+using Clock = MeasureClock;
 
 /// The mesh with every face's winding reversed.
 PolygonMesh flipped(const PolygonMesh& m)
@@ -197,19 +140,21 @@ void printTiming(const std::vector<Row>& rows, int reps, int threads)
     for (const Row& r : rows) {
         if (r.reference) ref = &r;
     }
-    std::printf("%-13s %9s %9s %6s %6s %6s %10s %9s %8s %6s %8s %8s %7s\n", "method", "t1 ms",
-        ("t" + std::to_string(threads) + " ms").c_str(), "spdup", "r1", ("r" + std::to_string(threads)).c_str(),
-        "triangles", "points", "rss MiB", "mem r", "out MiB", "in MiB", "GB/s");
+    const std::string n = std::to_string(threads);
+    TextTable table({"method", "t1 ms", "t" + n + " ms", "spdup", "r1", "r" + n, "triangles", "points", "rss MiB",
+        "mem r", "out MiB", "in MiB", "GB/s"});
+    using C = TextTable;
     for (const Row& r : rows) {
         const double t1 = median(r.t1), tn = median(r.tn);
         const double r1 = ref ? t1 / median(ref->t1) : 0.0, rn = ref ? tn / median(ref->tn) : 0.0;
         const double rm = ref && ref->rssMiB > 0 && r.rssMiB >= 0 ? r.rssMiB / ref->rssMiB : 0.0;
-        std::printf("%-13s %9.1f %9.1f %6.2f %6.2f %6.2f %10llu %9llu %8.1f %6.2f %8.1f %8.1f %7.2f\n",
-            r.label.c_str(), 1e3 * t1, 1e3 * tn, t1 / tn, r1, rn,
-            (unsigned long long)r.mesh.triangleCount(), (unsigned long long)r.mesh.points.size(), r.rssMiB, rm,
-            double(meshBytes(r.mesh)) / (1 << 20), double(r.inputBytes) / (1 << 20),
-            double(r.inputBytes) / tn * 1e-9);
+        table.add({r.label, C::cell("%.1f", 1e3 * t1), C::cell("%.1f", 1e3 * tn), C::cell("%.2f", t1 / tn),
+            C::cell("%.2f", r1), C::cell("%.2f", rn), C::cell("%llu", (unsigned long long)r.mesh.triangleCount()),
+            C::cell("%llu", (unsigned long long)r.mesh.points.size()), C::cell("%.1f", r.rssMiB),
+            C::cell("%.2f", rm), C::cell("%.1f", double(meshBytes(r.mesh)) / (1 << 20)),
+            C::cell("%.1f", double(r.inputBytes) / (1 << 20)), C::cell("%.2f", double(r.inputBytes) / tn * 1e-9)});
     }
+    table.print();
     std::printf("(median of %d runs after a warm-up; r = time over volumeToMesh's at the same thread count;\n"
                 " rss = growth of the peak resident set during one run at %d threads, output included;\n"
                 " in = leaf bytes of the grids read; GB/s = in / t%d)\n",
@@ -324,7 +269,7 @@ void actionCompare(const Action& a, ToolState& state)
             r.tn.push_back(threads == 1 ? r.t1.back() : timeOnce(r, threads));
         }
     }
-    for (Row& r : rows) r.rssMiB = rssPeakMiB([&] { const PolygonMesh m = r.run(threads); });
+    for (Row& r : rows) r.rssMiB = peakResidentGrowthMiB([&] { const PolygonMesh m = r.run(threads); });
 
     std::cout << "compare " << v.name << " at isovalue " << iso << ": Cartesian "
               << cart->activeVoxelCount() << " active voxels (h = " << h << "), BCC "

@@ -1,6 +1,8 @@
 // AtomicFile.cc: temporary file beside the target, fsync, rename into place; nothing half-written.
 #include <bccvdb/io/AtomicFile.h>
 
+#include "PosixFile.h"
+
 #include <openvdb/Exceptions.h>
 
 #include <atomic>
@@ -22,10 +24,7 @@ namespace {
 
 constexpr size_t kBufferBytes = size_t(1) << 20;
 
-std::string errorText(int err)
-{
-    return std::error_code(err, std::generic_category()).message();
-}
+using io_detail::errorText;
 
 // The process umask, read without changing it (umask(2) can only be read by setting it, which
 // would race with other threads). Linux reports it in /proc/self/status since 4.7.

@@ -3,6 +3,8 @@
 
 #include <bccvdb/io/AtomicFile.h>
 
+#include "PosixFile.h"
+
 #include <openvdb/Exceptions.h>
 
 #include <algorithm>
@@ -32,11 +34,6 @@ std::string lower(std::string s)
     std::transform(
         s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
     return s;
-}
-
-std::string errorText(int err)
-{
-    return std::error_code(err, std::generic_category()).message();
 }
 
 // ---------------------------------------------------------------- writing
@@ -276,26 +273,10 @@ void writeStl(ByteSink& out, const PolygonMesh& mesh, const std::string& path)
 
 std::string readWholeFile(const std::string& path)
 {
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) bad(path, errorText(errno));
-    struct Closer {
-        int fd;
-        ~Closer() { ::close(fd); }
-    } closer{fd};
-    struct stat st;
-    if (::fstat(fd, &st) != 0) bad(path, errorText(errno));
-    if (S_ISDIR(st.st_mode)) bad(path, "it is a folder");
+    io_detail::ReadableFile file(path, "cannot read mesh");
     std::string data;
-    data.resize(size_t(st.st_size));
-    size_t done = 0;
-    while (done < data.size()) {
-        const ssize_t n = ::read(fd, data.data() + done, data.size() - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n < 0) bad(path, errorText(errno));
-        if (n == 0) break;
-        done += size_t(n);
-    }
-    data.resize(done);
+    data.resize(size_t(file.size()));
+    data.resize(size_t(file.read(data.data(), data.size())));
     return data;
 }
 

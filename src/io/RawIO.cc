@@ -5,6 +5,8 @@
 #include <bccvdb/core/MemoryBudget.h>
 #include <bccvdb/core/TreeMemory.h>
 
+#include "PosixFile.h"
+
 #include <openvdb/Exceptions.h>
 
 #include <algorithm>
@@ -31,11 +33,6 @@ std::string lower(std::string s)
     std::transform(
         s.begin(), s.end(), s.begin(), [](unsigned char c) { return char(std::tolower(c)); });
     return s;
-}
-
-std::string errorText(int err)
-{
-    return std::error_code(err, std::generic_category()).message();
 }
 
 std::string dimsText(const openvdb::Coord& d)
@@ -211,28 +208,10 @@ std::vector<float> readSamples(
                                                         << " are too large to address");
     }
 
-    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-    if (fd < 0) {
-        const int err = errno;
-        OPENVDB_THROW(
-            openvdb::IoError, "cannot read raw file '" << path << "': " << errorText(err));
-    }
-    struct Closer {
-        int fd;
-        ~Closer() { ::close(fd); }
-    } closer{fd};
-    struct stat st;
-    if (::fstat(fd, &st) != 0) {
-        const int err = errno;
-        OPENVDB_THROW(
-            openvdb::IoError, "cannot read raw file '" << path << "': " << errorText(err));
-    }
-    if (S_ISDIR(st.st_mode)) {
-        OPENVDB_THROW(openvdb::IoError, "cannot read raw file '" << path << "': it is a folder");
-    }
-    if (std::uint64_t(st.st_size) != expected) {
+    io_detail::ReadableFile file(path, "cannot read raw file");
+    if (file.size() != expected) {
         OPENVDB_THROW(openvdb::IoError,
-            "raw file '" << path << "' holds " << st.st_size << " bytes, but " << dimsText(dims)
+            "raw file '" << path << "' holds " << file.size() << " bytes, but " << dimsText(dims)
                          << " " << rawTypeName(type) << " samples need " << expected << " bytes");
     }
     checkAllocation(estimateRawImportBytes(dims, type, into),
@@ -240,20 +219,8 @@ std::vector<float> readSamples(
             (into == RawImport::Bcc ? ", Eq. 7 layout)" : ")"));
 
     std::vector<unsigned char> bytes(expected);
-    size_t done = 0;
-    while (done < bytes.size()) {
-        const ssize_t n = ::read(fd, bytes.data() + done, bytes.size() - done);
-        if (n < 0 && errno == EINTR) continue;
-        if (n <= 0) {
-            const int err = n < 0 ? errno : 0;
-            OPENVDB_THROW(openvdb::IoError,
-                "cannot read raw file '"
-                    << path << "': "
-                    << (n < 0 ? errorText(err)
-                              : "it ended after " + std::to_string(done) + " bytes"));
-        }
-        done += size_t(n);
-    }
+    const std::uint64_t done = file.read(bytes.data(), bytes.size());
+    if (done < bytes.size()) file.fail("it ended after " + std::to_string(done) + " bytes");
 
     const size_t count = expected / rawTypeBytes(type);
     std::vector<float> values(count);

@@ -3,6 +3,7 @@
 
 #include <bccvdb/io/AtomicFile.h>
 
+#include "PosixFile.h"
 #include "VdbFileCheck.h"
 
 #include <openvdb/io/Archive.h>
@@ -27,13 +28,10 @@ namespace bccvdb {
 
 namespace {
 
+using io_detail::errorText;
+
 constexpr const char* kPrimarySuffix = ".primary";
 constexpr const char* kSecondarySuffix = ".secondary";
-
-std::string errorText(int err)
-{
-    return std::error_code(err, std::generic_category()).message();
-}
 
 // Exception texts from OpenVDB may span lines; ours are one line each.
 std::string oneLine(std::string s)
@@ -319,15 +317,8 @@ VdbContents readVdb(const std::string& path)
 
     // Say why a file cannot be opened in the system's words, before OpenVDB gets to it.
     {
-        const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
-        if (fd < 0) readFailed(path, errorText(errno));
-        struct stat st;
-        const bool ok = ::fstat(fd, &st) == 0;
-        const int err = errno;
-        ::close(fd);
-        if (!ok) readFailed(path, errorText(err));
-        if (S_ISDIR(st.st_mode)) readFailed(path, "it is a folder");
-        if (st.st_size == 0) readFailed(path, "the file is empty");
+        const io_detail::ReadableFile file(path, "cannot read VDB file");
+        if (file.size() == 0) file.fail("the file is empty");
     }
 
     openvdb::GridPtrVec grids;
