@@ -688,43 +688,6 @@ PolygonMesh readObj(const std::string& path, const std::string& data, std::vecto
 
 } // namespace
 
-MeshFormat meshFormatFromPath(const std::string& path)
-{
-    const std::string ext = lower(std::filesystem::path(path).extension().string());
-    if (ext == ".ply") return MeshFormat::PlyBinary;
-    if (ext == ".obj") return MeshFormat::Obj;
-    if (ext == ".stl") return MeshFormat::Stl;
-    OPENVDB_THROW(openvdb::ValueError, "cannot tell the mesh format of '"
-                                           << path << "' from its extension '" << ext
-                                           << "' (expected .ply, .obj or .stl)");
-}
-
-MeshFormat parseMeshFormat(const std::string& name)
-{
-    const std::string n = lower(name);
-    if (n == "ply" || n == "ply-binary") return MeshFormat::PlyBinary;
-    if (n == "ply-ascii") return MeshFormat::PlyAscii;
-    if (n == "obj") return MeshFormat::Obj;
-    if (n == "stl") return MeshFormat::Stl;
-    OPENVDB_THROW(openvdb::ValueError,
-        "unknown mesh format '" << name << "' (expected ply, ply-binary, ply-ascii, obj or stl)");
-}
-
-const char* meshFormatName(MeshFormat format)
-{
-    switch (format) {
-    case MeshFormat::PlyBinary:
-        return "ply-binary";
-    case MeshFormat::PlyAscii:
-        return "ply-ascii";
-    case MeshFormat::Obj:
-        return "obj";
-    case MeshFormat::Stl:
-        return "stl";
-    }
-    return "unknown";
-}
-
 namespace {
 
 /// PLY, OBJ and STL expect counter-clockwise faces seen from outside; in memory bccvdb follows
@@ -736,29 +699,99 @@ void reverseWinding(PolygonMesh& mesh)
     for (auto& q : mesh.quads) std::swap(q[1], q[3]);
 }
 
+// ---------------------------------------------------------------- the formats
+
+/// One row per format: adding a format is a writer (and a reader in readMesh) and a row here.
+struct FormatRow {
+    MeshFormat format;
+    const char* name;      ///< meshFormatName
+    const char* alias;     ///< another name parseMeshFormat accepts, or null
+    const char* extension; ///< what meshFormatFromPath maps to this format, or null
+    void (*write)(ByteSink&, const PolygonMesh&, const std::vector<Vec3s>& normals, const std::string& path);
+    /// The file's size, for the progress of writing it: exact for the binary formats, typical
+    /// for the text ones (about 10 characters per number).
+    std::uint64_t (*expectedBytes)(const PolygonMesh&, bool withNormals);
+};
+
+std::uint64_t textBytes(const PolygonMesh& m, bool n)
+{
+    return 100 + m.points.size() * (n ? 6 : 3) * 11 + m.triangles.size() * 3 * 9 + m.quads.size() * 4 * 9;
+}
+
+const FormatRow kFormats[] = {
+    {MeshFormat::PlyBinary, "ply-binary", "ply", ".ply",
+        [](ByteSink& o, const PolygonMesh& m, const std::vector<Vec3s>& n, const std::string& p) { writePly(o, m, n, true, p); },
+        [](const PolygonMesh& m, bool n) -> std::uint64_t {
+            return 300 + m.points.size() * (n ? 24 : 12) + m.triangles.size() * 13 + m.quads.size() * 17;
+        }},
+    {MeshFormat::PlyAscii, "ply-ascii", nullptr, nullptr,
+        [](ByteSink& o, const PolygonMesh& m, const std::vector<Vec3s>& n, const std::string& p) { writePly(o, m, n, false, p); },
+        textBytes},
+    {MeshFormat::Obj, "obj", nullptr, ".obj",
+        [](ByteSink& o, const PolygonMesh& m, const std::vector<Vec3s>& n, const std::string&) { writeObj(o, m, n); },
+        textBytes},
+    {MeshFormat::Stl, "stl", nullptr, ".stl",
+        [](ByteSink& o, const PolygonMesh& m, const std::vector<Vec3s>&, const std::string& p) { writeStl(o, m, p); },
+        [](const PolygonMesh& m, bool) -> std::uint64_t { return 84 + (m.triangles.size() + 2 * m.quads.size()) * 50; }},
+};
+
+const FormatRow& formatRow(MeshFormat f)
+{
+    for (const FormatRow& r : kFormats) {
+        if (r.format == f) return r;
+    }
+    OPENVDB_THROW(openvdb::ValueError, "unknown mesh format");
+}
+
+/// "a, b or c" of what each row offers.
+std::string listOf(const char* FormatRow::*field, const char* prefix)
+{
+    std::vector<std::string> names;
+    for (const FormatRow& r : kFormats) {
+        if (r.*field) names.push_back(std::string(prefix) + r.*field);
+    }
+    std::string out;
+    for (size_t i = 0; i < names.size(); ++i) out += (i == 0 ? "" : i + 1 == names.size() ? " or " : ", ") + names[i];
+    return out;
+}
+
 } // namespace
 
-/// The file's size for the progress of writing it: exact for the binary formats, a typical
-/// size for the text ones (about 10 characters per number).
-std::uint64_t expectedBytes(const PolygonMesh& mesh, MeshFormat format, bool withNormals)
+MeshFormat meshFormatFromPath(const std::string& path)
 {
-    const std::uint64_t p = mesh.points.size(), t = mesh.triangles.size(), q = mesh.quads.size();
-    const std::uint64_t perPoint = withNormals ? 6 : 3;
-    switch (format) {
-    case MeshFormat::PlyBinary: return 300 + p * perPoint * 4 + t * 13 + q * 17;
-    case MeshFormat::Stl: return 84 + (t + 2 * q) * 50;
-    case MeshFormat::PlyAscii:
-    case MeshFormat::Obj: break;
+    const std::string ext = lower(std::filesystem::path(path).extension().string());
+    for (const FormatRow& r : kFormats) {
+        if (r.extension && ext == r.extension) return r.format;
     }
-    return 100 + p * perPoint * 11 + t * 3 * 9 + q * 4 * 9;
+    OPENVDB_THROW(openvdb::ValueError, "cannot tell the mesh format of '"
+                                           << path << "' from its extension '" << ext << "' (expected "
+                                           << listOf(&FormatRow::extension, "") << ")");
 }
+
+MeshFormat parseMeshFormat(const std::string& name)
+{
+    const std::string n = lower(name);
+    for (const FormatRow& r : kFormats) {
+        if (n == r.name || (r.alias && n == r.alias)) return r.format;
+    }
+    std::vector<std::string> all;
+    for (const FormatRow& r : kFormats) {
+        if (r.alias) all.push_back(r.alias);
+        all.push_back(r.name);
+    }
+    std::string expected;
+    for (size_t i = 0; i < all.size(); ++i) expected += (i == 0 ? "" : i + 1 == all.size() ? " or " : ", ") + all[i];
+    OPENVDB_THROW(openvdb::ValueError, "unknown mesh format '" << name << "' (expected " << expected << ")");
+}
+
+const char* meshFormatName(MeshFormat format) { return formatRow(format).name; }
 
 void writeMesh(const std::string& path, const PolygonMesh& meshIn, MeshFormat format,
     const std::vector<Vec3s>& normals, const std::vector<std::string>& inputs, Interrupter* interrupter)
 {
     validateMesh(path, meshIn, normals);
     Progress progress(interrupter, ("writing " + path).c_str());
-    progress.beginStage(0.0, 1.0, expectedBytes(meshIn, format, !normals.empty()));
+    progress.beginStage(0.0, 1.0, formatRow(format).expectedBytes(meshIn, !normals.empty()));
     PolygonMesh mesh;
     mesh.triangles = meshIn.triangles;
     mesh.quads = meshIn.quads;
@@ -766,20 +799,7 @@ void writeMesh(const std::string& path, const PolygonMesh& meshIn, MeshFormat fo
     mesh.points = meshIn.points;
     AtomicFile file(path, inputs);
     ByteSink out(file, progress);
-    switch (format) {
-    case MeshFormat::PlyBinary:
-        writePly(out, mesh, normals, true, path);
-        break;
-    case MeshFormat::PlyAscii:
-        writePly(out, mesh, normals, false, path);
-        break;
-    case MeshFormat::Obj:
-        writeObj(out, mesh, normals);
-        break;
-    case MeshFormat::Stl:
-        writeStl(out, mesh, path);
-        break;
-    }
+    formatRow(format).write(out, mesh, normals, path);
     out.flush();
     progress.finish();
     file.commit();

@@ -24,7 +24,8 @@ const std::vector<Method>& allMethods();
 const char* methodName(Method m);
 /// Parse a command-line name; returns false for an unknown one.
 bool parseMethod(const std::string& name, Method& out);
-/// True for every method that meshes a BCC volume (all but MC).
-inline bool isBccMethod(Method m) { return m != Method::MC; }
+/// True for every method that meshes a BCC volume (all but MC, which meshes Cartesian grids):
+/// extractIsosurface takes these, marchingCubes is MC.
+bool isBccMethod(Method m);
 
 } // namespace bccvdb
