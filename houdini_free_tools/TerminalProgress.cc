@@ -15,14 +15,13 @@ namespace tool {
 
 namespace {
 
-volatile std::sig_atomic_t gInterruptRequests = 0;
+// Written by the handler, read by every worker: a lock-free atomic is safe in both places.
+std::atomic<int> gInterruptRequests{0};
+static_assert(std::atomic<int>::is_always_lock_free, "the SIGINT flag must be lock-free");
 
 extern "C" void onInterrupt(int sig)
 {
-    if (gInterruptRequests == 0) {
-        gInterruptRequests = 1; // the running operation stops at its next poll
-        return;
-    }
+    if (gInterruptRequests.exchange(1) == 0) return; // the running step stops at its next poll
     // Asked twice: stop now, leaving no temporary file behind (async-signal-safe).
     removeTemporariesFromSignalHandler();
     ::signal(sig, SIG_DFL);
@@ -123,13 +122,16 @@ void TerminalProgress::draw(int percent, Clock::time_point now)
 
 void TerminalProgress::installInterruptHandler()
 {
+    struct sigaction old {};
+    if (::sigaction(SIGINT, nullptr, &old) != 0 || old.sa_handler == SIG_IGN) return; // e.g. nohup, `&`
     struct sigaction sa {};
     sa.sa_handler = onInterrupt;
+    sa.sa_flags = SA_RESTART; // reads and waits in flight go on; the flag is polled
     sigemptyset(&sa.sa_mask);
     ::sigaction(SIGINT, &sa, nullptr);
 }
 
-bool TerminalProgress::interruptRequested() { return gInterruptRequests != 0; }
+bool TerminalProgress::interruptRequested() { return gInterruptRequests.load(std::memory_order_relaxed) != 0; }
 
 } // namespace tool
 } // namespace bccvdb

@@ -28,7 +28,11 @@ int main(int argc, char** argv)
         const std::vector<Action> actions = parseArguments(args, actionSpecs());
         ToolState state;
         state.interrupter = &progress;
-        for (const Action& a : actions) runAction(a, state);
+        for (const Action& a : actions) {
+            // A Ctrl-C during a step that cannot be interrupted stops the run before the next.
+            if (TerminalProgress::interruptRequested()) throw bccvdb::InterruptedError("interrupted");
+            runAction(a, state);
+        }
         return 0;
     } catch (const bccvdb::InterruptedError&) {
         // As a shell reports a process stopped by SIGINT: 128 + 2.

@@ -232,7 +232,7 @@ ExperimentVolume toExperiment(ToolVolume& v, ResampleFilter filter, Interrupter*
         resampleVolumeToBcc(v, opt);
     }
     e.cartesian = v.cartesian;
-    e.bcc = *v.bcc;
+    e.bcc = v.bcc->shallowCopy(); // the experiment only reads it
     e.cartesianDims = dimsText(v.cartesian->evalActiveVoxelBoundingBox());
     e.bccDims = bccDimsText(*v.bcc);
     e.bccSource = v.bccSource;

@@ -53,7 +53,9 @@ struct Row {
     bool bcc = false; ///< meshes the BCC volume (else the Cartesian grid)
     bool reference = false;
     std::uint64_t inputBytes = 0;
-    std::function<PolygonMesh(int threads)> run;
+    /// One run at @a threads threads; the interrupter only for the untimed warm-up, so that the
+    /// timed runs of every row (volumeToMesh has none) are alike.
+    std::function<PolygonMesh(int threads, Interrupter* interrupter)> run;
     std::vector<double> t1, tn;
     double rssMiB = -1.0;
     PolygonMesh mesh;
@@ -184,24 +186,13 @@ std::vector<OptionSpec> compareOptions()
         filterSpec("resampling filter when one lattice is missing")};
 }
 
-void actionCompare(const Action& a, ToolState& state)
-{
-    ToolVolume& v = state.current("compare");
-    if (!v.cartesian && !v.bcc) throw UsageError("-compare: '" + v.name + "' holds no samples");
-    const bool levelSet = (v.cartesian && v.cartesian->getGridClass() == openvdb::GRID_LEVEL_SET) ||
-                          (v.bcc && v.bcc->primary().getGridClass() == openvdb::GRID_LEVEL_SET);
-    if (!a.has("iso") && !levelSet) throw UsageError("-compare: give the isovalue, iso=VALUE");
-    const double iso = a.getDouble("iso", 0.0);
-    const std::vector<Method> methods = methodsOption(a);
-    const int reps = a.getInt("reps", 5);
-    const int threads = a.getInt("threads", 2);
-    if (reps < 1) throw UsageError("-compare: reps must be at least 1");
-    if (threads < 1) throw UsageError("-compare: threads must be at least 1");
-    // normals= and surface= were checked against their choices when the line was parsed.
-    const std::string normalsKind = a.get("normals", "gradient");
-    const std::string surfaceMode = a.get("surface", "auto");
+namespace {
 
-    // Both lattices: resample the missing one.
+// The steps of -compare, in order.
+
+/// Step 1: give the volume both lattices, resampling the one it lacks.
+void ensureBothLattices(ToolVolume& v, const Action& a, const ToolState& state)
+{
     ResampleOptions ropt;
     ropt.filter = filterOption(a);
     ropt.interrupter = state.interrupter;
@@ -218,18 +209,19 @@ void actionCompare(const Action& a, ToolState& state)
                   << std::setprecision(2) << secondsSince(t0) << " s\n";
     }
     std::cout.unsetf(std::ios::fixed);
-    const openvdb::FloatGrid::ConstPtr cart = v.cartesian;
-    const BccFloatGrid& bcc = *v.bcc;
-    const double h = cart->voxelSize().x();
+}
 
-    // The meshers.
+/// Step 2: the meshers, volumeToMesh first (the reference of every ratio).
+std::vector<Row> mesherRows(const openvdb::FloatGrid::ConstPtr& cart, const BccFloatGrid& bcc, double iso,
+    const std::vector<Method>& methods)
+{
     std::vector<Row> rows;
     {
         Row r;
         r.label = "volumeToMesh";
         r.reference = true;
         r.inputBytes = leafBytes(cart->tree());
-        r.run = [cart, iso](int t) { return openvdbVolumeToMesh(*cart, iso, 0.0, t); };
+        r.run = [cart, iso](int t, Interrupter*) { return openvdbVolumeToMesh(*cart, iso, 0.0, t); };
         rows.push_back(std::move(r));
     }
     for (Method m : methods) {
@@ -239,28 +231,33 @@ void actionCompare(const Action& a, ToolState& state)
         r.inputBytes = r.bcc ? leafBytes(bcc.primary().tree()) + leafBytes(bcc.secondary().tree())
                              : leafBytes(cart->tree());
         if (r.bcc) {
-            r.run = [&bcc, iso, m, &state](int t) {
+            r.run = [&bcc, iso, m](int t, Interrupter* interrupter) {
                 ExtractionOptions o;
                 o.threads = t;
-                o.interrupter = state.interrupter;
+                o.interrupter = interrupter;
                 return extractIsosurface(bcc, iso, m, o).mesh;
             };
         } else {
-            r.run = [cart, iso, &state](int t) {
+            r.run = [cart, iso](int t, Interrupter* interrupter) {
                 ExtractionOptions o;
                 o.threads = t;
-                o.interrupter = state.interrupter;
+                o.interrupter = interrupter;
                 return marchingCubes(*cart, iso, o).mesh;
             };
         }
         rows.push_back(std::move(r));
     }
+    return rows;
+}
 
-    // Time them round-robin, so that a change of load hits every row alike.
-    for (Row& r : rows) r.mesh = r.run(threads); // warm-up; the mesh is kept for the errors
+/// Step 3: time every row round-robin (so that a change of load hits every row alike) at one
+/// and @a threads threads, then its peak memory; each row keeps its warm-up mesh for the errors.
+void timeRows(std::vector<Row>& rows, int reps, int threads, Interrupter* interrupter)
+{
+    for (Row& r : rows) r.mesh = r.run(threads, interrupter); // warm-up
     auto timeOnce = [](Row& r, int t) {
         const auto t0 = Clock::now();
-        { const PolygonMesh m = r.run(t); }
+        { const PolygonMesh m = r.run(t, nullptr); }
         return secondsSince(t0);
     };
     for (int rep = 0; rep < reps; ++rep) {
@@ -269,17 +266,19 @@ void actionCompare(const Action& a, ToolState& state)
             r.tn.push_back(threads == 1 ? r.t1.back() : timeOnce(r, threads));
         }
     }
-    for (Row& r : rows) r.rssMiB = peakResidentGrowthMiB([&] { const PolygonMesh m = r.run(threads); });
+    for (Row& r : rows) r.rssMiB = peakResidentGrowthMiB([&] { const PolygonMesh m = r.run(threads, nullptr); });
+}
 
-    std::cout << "compare " << v.name << " at isovalue " << iso << ": Cartesian "
-              << cart->activeVoxelCount() << " active voxels (h = " << h << "), BCC "
-              << bcc.activeSampleCount() << " active samples (T = " << bcc.spacing() << ")"
-              << (v.bccSource.empty() ? "" : ", " + v.bccSource) << "\n";
-    printTiming(rows, reps, threads);
-
-    // Geometric error.
+/// Step 4: the geometric error of every mesh against the true surface (when the samples are of
+/// a known function) and against a reference mesh (ref=), or triangle quality alone.
+void printErrors(const Action& a, ToolState& state, ToolVolume& v, double iso, const std::vector<Row>& rows,
+    const std::vector<std::vector<openvdb::Vec3s>>& gradient)
+{
+    const openvdb::FloatGrid::ConstPtr cart = v.cartesian;
+    const BccFloatGrid& bcc = *v.bcc;
+    const double h = cart->voxelSize().x();
     std::optional<AnalyticSurface> surface;
-    if (surfaceMode == "auto") surface = detectSurface(v, iso);
+    if (a.get("surface", "auto") == "auto") surface = detectSurface(v, iso);
     std::unique_ptr<MeshDistance> reference;
     if (a.has("ref")) {
         const std::string path = a.get("ref");
@@ -305,14 +304,11 @@ void actionCompare(const Action& a, ToolState& state)
     auto meshOf = [&](size_t i) -> const PolygonMesh& {
         return rows[i].reference && !cartLevelSet ? measured[i] : rows[i].mesh;
     };
-    std::vector<std::vector<openvdb::Vec3s>> gradient(rows.size());
-    for (size_t i = 0; i < rows.size(); ++i) {
-        gradient[i] = rows[i].bcc ? gradientNormals(bcc, rows[i].mesh) : gradientNormals(*cart, rows[i].mesh);
-    }
     auto errorTable = [&](const char* title, auto&& dist, auto&& face, auto&& vertex) {
         std::printf("\ngeometric error against %s (distances in Cartesian voxels h = %g; angles in degrees)\n", title, h);
-        std::printf("%-13s %9s %9s %9s %9s %9s %9s %9s %8s %8s %8s\n", "method", "dist mean", "dist max",
-            "face mean", "face p95", "vtx mean", "grad mean", "grad p95", "min ang", "mean min", "<10deg");
+        TextTable table({"method", "dist mean", "dist max", "face mean", "face p95", "vtx mean", "grad mean",
+            "grad p95", "min ang", "mean min", "<10deg"});
+        using C = TextTable;
         std::uint64_t excluded = 0;
         for (size_t i = 0; i < rows.size(); ++i) {
             const PolygonMesh& m = meshOf(i);
@@ -320,10 +316,12 @@ void actionCompare(const Action& a, ToolState& state)
             excluded += d.excluded;
             const ErrorStats vn = vertex(m, meshVertexNormals(m)), gn = vertex(m, gradient[i]);
             const TriangleQuality q = triangleQuality(m, 10.0);
-            std::printf("%-13s %9.4f %9.4f %9.3f %9.3f %9.3f %9.3f %9.3f %8.2f %8.2f %7.2f%%\n",
-                rows[i].label.c_str(), d.mean, d.max, f.mean, f.p95, vn.mean, gn.mean, gn.p95, q.minAngle,
-                q.meanMinAngle, 100.0 * q.shareBelowThreshold);
+            table.add({rows[i].label, C::cell("%.4f", d.mean), C::cell("%.4f", d.max), C::cell("%.3f", f.mean),
+                C::cell("%.3f", f.p95), C::cell("%.3f", vn.mean), C::cell("%.3f", gn.mean), C::cell("%.3f", gn.p95),
+                C::cell("%.2f", q.minAngle), C::cell("%.2f", q.meanMinAngle),
+                C::cell("%.2f%%", 100.0 * q.shareBelowThreshold)});
         }
+        table.print();
         std::printf("(face: flat-shaded face normals; vtx: area-weighted normals of the mesh itself; grad: "
                     "gradient normals\n from central differences on the volume the mesh came from, each "
                     "lattice for BCC; min ang: smallest triangle angle)\n");
@@ -346,28 +344,69 @@ void actionCompare(const Action& a, ToolState& state)
     }
     if (!surface && !reference) {
         std::printf("\nno true surface known (not an analytic volume; give ref=mesh.ply): triangle quality only\n");
-        std::printf("%-13s %8s %8s %8s\n", "method", "min ang", "mean min", "<10deg");
+        TextTable table({"method", "min ang", "mean min", "<10deg"});
         for (const Row& r : rows) {
             const TriangleQuality q = triangleQuality(r.mesh, 10.0);
-            std::printf("%-13s %8.2f %8.2f %7.2f%%\n", r.label.c_str(), q.minAngle, q.meanMinAngle,
-                100.0 * q.shareBelowThreshold);
+            table.add({r.label, TextTable::cell("%.2f", q.minAngle), TextTable::cell("%.2f", q.meanMinAngle),
+                TextTable::cell("%.2f%%", 100.0 * q.shareBelowThreshold)});
         }
+        table.print();
     }
     std::fflush(stdout);
+}
 
-    if (a.has("out")) {
-        const std::string prefix = a.get("out");
-        for (size_t i = 0; i < rows.size(); ++i) {
-            const std::string path = prefix + "_" + rows[i].label + ".ply";
-            std::vector<openvdb::Vec3s> normals;
-            if (normalsKind == "gradient") normals = gradient[i];
-            else if (normalsKind == "mesh") normals = meshVertexNormals(rows[i].mesh);
-            writeMesh(path, rows[i].mesh, normals, state.inputs, state.interrupter);
-            std::cout << "wrote " << path << ": " << rows[i].mesh.points.size() << " points, "
-                      << rows[i].mesh.triangleCount() << " triangles"
-                      << (normals.empty() ? "" : ", " + normalsKind + " normals") << "\n";
-        }
+/// Step 5 (out=PREFIX): every mesh as PREFIX_<method>.ply, with the normals= asked for.
+void writeMeshes(const Action& a, ToolState& state, const std::vector<Row>& rows,
+    const std::vector<std::vector<openvdb::Vec3s>>& gradient)
+{
+    const std::string prefix = a.get("out");
+    const std::string normalsKind = a.get("normals", "gradient");
+    for (size_t i = 0; i < rows.size(); ++i) {
+        const std::string path = prefix + "_" + rows[i].label + ".ply";
+        std::vector<openvdb::Vec3s> normals;
+        if (normalsKind == "gradient") normals = gradient[i];
+        else if (normalsKind == "mesh") normals = meshVertexNormals(rows[i].mesh);
+        writeMesh(path, rows[i].mesh, normals, state.inputs, state.interrupter);
+        std::cout << "wrote " << path << ": " << rows[i].mesh.points.size() << " points, "
+                  << rows[i].mesh.triangleCount() << " triangles"
+                  << (normals.empty() ? "" : ", " + normalsKind + " normals") << "\n";
     }
+}
+
+} // namespace
+
+void actionCompare(const Action& a, ToolState& state)
+{
+    ToolVolume& v = state.current("compare");
+    if (!v.cartesian && !v.bcc) throw UsageError("-compare: '" + v.name + "' holds no samples");
+    const bool levelSet = (v.cartesian && v.cartesian->getGridClass() == openvdb::GRID_LEVEL_SET) ||
+                          (v.bcc && v.bcc->primary().getGridClass() == openvdb::GRID_LEVEL_SET);
+    if (!a.has("iso") && !levelSet) throw UsageError("-compare: give the isovalue, iso=VALUE");
+    const double iso = a.getDouble("iso", 0.0);
+    const std::vector<Method> methods = methodsOption(a);
+    const int reps = a.getInt("reps", 5);
+    const int threads = a.getInt("threads", 2);
+    if (reps < 1) throw UsageError("-compare: reps must be at least 1");
+    if (threads < 1) throw UsageError("-compare: threads must be at least 1");
+    const ProgressLabel label(state, v.name);
+
+    ensureBothLattices(v, a, state);
+    const openvdb::FloatGrid::ConstPtr cart = v.cartesian;
+    const BccFloatGrid& bcc = *v.bcc;
+    std::vector<Row> rows = mesherRows(cart, bcc, iso, methods);
+    timeRows(rows, reps, threads, state.interrupter);
+    std::cout << "compare " << v.name << " at isovalue " << iso << ": Cartesian "
+              << cart->activeVoxelCount() << " active voxels (h = " << cart->voxelSize().x() << "), BCC "
+              << bcc.activeSampleCount() << " active samples (T = " << bcc.spacing() << ")"
+              << (v.bccSource.empty() ? "" : ", " + v.bccSource) << "\n";
+    printTiming(rows, reps, threads);
+
+    std::vector<std::vector<openvdb::Vec3s>> gradient(rows.size());
+    for (size_t i = 0; i < rows.size(); ++i) {
+        gradient[i] = rows[i].bcc ? gradientNormals(bcc, rows[i].mesh) : gradientNormals(*cart, rows[i].mesh);
+    }
+    printErrors(a, state, v, iso, rows, gradient);
+    if (a.has("out")) writeMeshes(a, state, rows, gradient);
     state.meshName = v.name + " " + rows.back().label + " iso=" + a.get("iso", "0");
     state.mesh = std::move(rows.back().mesh);
 }

@@ -24,19 +24,19 @@ void actionRead(const Action& a, ToolState& state)
     const std::string ext = lowerExtension(path);
     const std::string stem = fs::path(path).stem().string();
     if (ext == ".vdb") {
-        const VdbContents contents = readVdb(path);
+        VdbContents contents = readVdb(path);
         const std::string want = a.get("grid");
         // A BCC volume and a Cartesian grid of the same name are one volume with both lattices,
         // as -tobcc or -tocart made it before -write: BCC methods take the one, mc the other.
         std::vector<bool> joined(contents.cartesian.size(), false);
         size_t added = 0;
         for (size_t b = 0; b < contents.bcc.size(); ++b) {
-            const BccFloatGrid& g = contents.bcc[b];
+            BccFloatGrid& g = contents.bcc[b];
             if (!want.empty() && g.name() != want) continue;
             ToolVolume v;
             v.name = g.name();
-            v.bcc = g;
-            v.bccDouble = contents.bccDouble[b];
+            v.bcc = g.shallowCopy(); // shares the grids read, which nothing else holds
+            if (contents.bccDouble[b]) v.bccDouble = contents.bccDouble[b]->shallowCopy();
             v.bccSource = "read from " + path;
             for (size_t i = 0; i < contents.cartesian.size(); ++i) {
                 if (!joined[i] && contents.cartesian[i]->getName() == g.name()) {

@@ -37,8 +37,8 @@ void actionWrite(const Action& a, ToolState& state)
         VdbOutput out;
         for (const ToolVolume& v : state.volumes) {
             if (v.bcc && lattice != "cartesian") {
-                if (v.bccDouble) out.bccDouble.push_back(*v.bccDouble);
-                else out.bcc.push_back(*v.bcc);
+                if (v.bccDouble) out.bccDouble.push_back(&*v.bccDouble);
+                else out.bcc.push_back(&*v.bcc);
             }
             if (v.cartesian && lattice != "bcc") {
                 if (v.cartesianStored) out.cartesian.push_back(v.cartesianStored);
@@ -49,7 +49,7 @@ void actionWrite(const Action& a, ToolState& state)
         if (bccCount == 0 && out.cartesian.empty()) {
             throw UsageError("-write " + path + ": no volume has a " + lattice + " lattice to write");
         }
-        writeVdb(path, out, state.inputs);
+        writeVdb(path, out, state.inputs, state.interrupter);
         std::cout << "wrote " << path << ": " << bccCount << " BCC volume(s), " << out.cartesian.size()
                   << " Cartesian grid(s)\n";
         return;

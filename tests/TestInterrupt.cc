@@ -8,6 +8,7 @@
 #include <bccvdb/extract/Extract.h>
 #include <bccvdb/extract/Sweep.h>
 #include <bccvdb/io/MeshIO.h>
+#include <bccvdb/io/VdbIO.h>
 #include <bccvdb/resample/Resample.h>
 
 #include <gtest/gtest.h>
@@ -133,17 +134,26 @@ TEST(Interrupt, EveryLongCallStopsWhenAskedAndEndsOnce)
              (void)resampleToCartesian(bcc, o);
          }},
         {"write mesh", [&](Interrupter* i, int) { writeMesh(target, mesh, MeshFormat::PlyAscii, {}, {}, i); }},
+        {"write vdb", [&](Interrupter* i, int) {
+             VdbOutput out;
+             out.bcc.push_back(&bcc);
+             writeVdb(target, out, {}, i);
+         }},
     };
     for (const Call& c : calls) {
-        // Uninterrupted: how many polls the call makes on one thread.
-        Recorder all;
-        c.run(&all, 1);
-        expectRising(all, c.name);
-        const int polls = int(all.percents.size());
-        ASSERT_GE(polls, 3) << c.name;
-        // Stopped at the first poll, half-way and at the last, on one and on two threads.
-        for (int stopAt : {1, polls / 2, polls}) {
-            for (int threads : {1, 2}) {
+        for (int threads : {1, 2}) {
+            // Uninterrupted: how many polls the call makes in this configuration (the threaded
+            // loops may split their work into fewer pieces than the serial ones).
+            Recorder all;
+            c.run(&all, threads);
+            if (threads == 1) expectRising(all, c.name);
+            const int polls = int(all.percents.size());
+            ASSERT_GE(polls, 2) << c.name << ", " << threads << " thread(s)";
+            // Stopped at the first poll, half-way and at the last (on two threads only early:
+            // how the work splits, and so how often it polls, varies from run to run).
+            const std::vector<int> stops = threads == 1 ? std::vector<int>{1, std::max(1, polls / 2), polls}
+                                                        : std::vector<int>{1, 2};
+            for (int stopAt : stops) {
                 fs::remove(target);
                 Recorder r(stopAt);
                 EXPECT_THROW(c.run(&r, threads), InterruptedError) << c.name << " stopped at poll " << stopAt;

@@ -200,30 +200,65 @@ std::uint64_t countDuplicatedPoints(const std::vector<openvdb::Vec3s>& points, d
     return count;
 }
 
-} // namespace
-
-MeshTopology analyseMeshTopology(const PolygonMesh& mesh, const MeshTopologyOptions& options)
-{
-    MeshTopology t;
-    const size_t numPoints = mesh.points.size();
-    t.points = numPoints;
-    t.triangles = mesh.triangles.size();
-    t.quads = mesh.quads.size();
-    t.faces = t.triangles + t.quads;
-    if (numPoints >= size_t(kNone) || t.faces >= std::uint64_t(kNone) / 4) {
-        OPENVDB_THROW(openvdb::ValueError, "mesh too large for 32-bit indices: "
-                                               << numPoints << " points, " << t.faces << " faces");
+/// @brief The passes of analyseMeshTopology() and the arrays they share, in the manner of
+/// vtkFlyingEdges3D: each pass is a member function that reads what earlier passes left and
+/// writes its own arrays and its part of the result @c t. Call them in declaration order.
+///
+/// Corners: the corners of topological face f are [faceStart[f], faceStart[f+1]) in
+/// cornerVertex and cornerFace. Edges: dense ids in first-seen order; forward / backward count
+/// the uses of edge e from its smaller to its larger point and back, firstCorner[e] is the
+/// corner its first half-edge leaves.
+struct TopologyPasses {
+    TopologyPasses(const PolygonMesh& m, const MeshTopologyOptions& o, MeshTopology& result)
+        : mesh(m)
+        , options(o)
+        , t(result)
+        , numPoints(m.points.size())
+    {
     }
 
-    // Pass 1: validate, and lay out the faces without repeated indices as flat corners.
-    std::vector<std::uint8_t> used(numPoints, 0);
-    std::vector<std::uint32_t>
-        faceStart; // corners of topological face f: [faceStart[f], faceStart[f+1])
-    std::vector<std::uint32_t> cornerVertex;
-    faceStart.reserve(t.faces + 1);
-    cornerVertex.reserve(3 * t.triangles + 4 * t.quads);
-    faceStart.push_back(0);
-    auto addFace = [&](const std::uint32_t* idx, int n, size_t faceIndex, const char* kind) {
+    /// Counts the points and faces as given; throws if they do not fit 32-bit indices.
+    void countInputAndCheckSize()
+    {
+        t.points = numPoints;
+        t.triangles = mesh.triangles.size();
+        t.quads = mesh.quads.size();
+        t.faces = t.triangles + t.quads;
+        if (numPoints >= size_t(kNone) || t.faces >= std::uint64_t(kNone) / 4) {
+            OPENVDB_THROW(openvdb::ValueError, "mesh too large for 32-bit indices: "
+                                                   << numPoints << " points, " << t.faces
+                                                   << " faces");
+        }
+    }
+
+    /// Pass 1: validate, and lay out the faces without repeated indices as flat corners.
+    void layOutTopologicalFaces()
+    {
+        std::vector<std::uint8_t> used(numPoints, 0);
+        faceStart.reserve(t.faces + 1);
+        cornerVertex.reserve(3 * t.triangles + 4 * t.quads);
+        faceStart.push_back(0);
+        for (size_t f = 0; f < mesh.triangles.size(); ++f) {
+            const openvdb::Vec3I& tri = mesh.triangles[f];
+            const std::uint32_t idx[3] = {tri[0], tri[1], tri[2]};
+            addFace(idx, 3, f, "triangle", used);
+        }
+        for (size_t f = 0; f < mesh.quads.size(); ++f) {
+            const openvdb::Vec4I& q = mesh.quads[f];
+            const std::uint32_t idx[4] = {q[0], q[1], q[2], q[3]};
+            addFace(idx, 4, f, "quad", used);
+        }
+        for (std::uint8_t u : used) t.unreferencedPoints += u ? 0 : 1;
+        numFaces = faceStart.size() - 1;
+        numCorners = cornerVertex.size();
+    }
+
+    /// Part of pass 1: checks face @a faceIndex (of @a n corners @a idx, a @a kind) against the
+    /// point count, marks its points @a used, and appends its corners unless it repeats an index
+    /// (then it only counts as a repeated-index face).
+    void addFace(const std::uint32_t* idx, int n, size_t faceIndex, const char* kind,
+        std::vector<std::uint8_t>& used)
+    {
         for (int k = 0; k < n; ++k) {
             if (idx[k] >= numPoints) {
                 OPENVDB_THROW(openvdb::ValueError, kind << " " << faceIndex << " refers to point "
@@ -240,118 +275,123 @@ MeshTopology analyseMeshTopology(const PolygonMesh& mesh, const MeshTopologyOpti
                 }
         cornerVertex.insert(cornerVertex.end(), idx, idx + n);
         faceStart.push_back(std::uint32_t(cornerVertex.size()));
-    };
-    for (size_t f = 0; f < mesh.triangles.size(); ++f) {
-        const openvdb::Vec3I& tri = mesh.triangles[f];
-        const std::uint32_t idx[3] = {tri[0], tri[1], tri[2]};
-        addFace(idx, 3, f, "triangle");
     }
-    for (size_t f = 0; f < mesh.quads.size(); ++f) {
-        const openvdb::Vec4I& q = mesh.quads[f];
-        const std::uint32_t idx[4] = {q[0], q[1], q[2], q[3]};
-        addFace(idx, 4, f, "quad");
-    }
-    for (std::uint8_t u : used) t.unreferencedPoints += u ? 0 : 1;
 
-    const size_t numFaces = faceStart.size() - 1; // topological faces
-    const size_t numCorners = cornerVertex.size();
-    std::vector<std::uint32_t> cornerFace(numCorners);
-    for (size_t f = 0; f < numFaces; ++f) {
-        for (std::uint32_t c = faceStart[f]; c < faceStart[f + 1]; ++c)
-            cornerFace[c] = std::uint32_t(f);
+    /// End of pass 1: the face of every corner, and the points the topological faces reference.
+    void mapCornersToFacesAndCountReferencedPoints()
+    {
+        cornerFace.resize(numCorners);
+        for (size_t f = 0; f < numFaces; ++f) {
+            for (std::uint32_t c = faceStart[f]; c < faceStart[f + 1]; ++c)
+                cornerFace[c] = std::uint32_t(f);
+        }
+        std::vector<std::uint8_t> referenced(numPoints, 0);
+        for (std::uint32_t v : cornerVertex) referenced[v] = 1;
+        for (std::uint8_t r : referenced) t.referencedPoints += r;
     }
-    auto nextCorner = [&](std::uint32_t c) {
+
+    /// The corner after @a c around its face.
+    std::uint32_t nextCorner(std::uint32_t c) const
+    {
         const std::uint32_t f = cornerFace[c];
         return c + 1 < faceStart[f + 1] ? c + 1 : faceStart[f];
-    };
-
-    std::vector<std::uint8_t> referenced(numPoints, 0);
-    for (std::uint32_t v : cornerVertex) referenced[v] = 1;
-    for (std::uint8_t r : referenced) t.referencedPoints += r;
-
-    // Pass 2: every undirected edge once; the half-edge leaving corner c is edge halfEdge[c].
-    KeyIndex edgeIndex(numCorners / 2 + 1);
-    std::vector<std::uint32_t> halfEdge(numCorners);
-    std::vector<std::uint32_t> forward, backward, firstCorner;
-    forward.reserve(numCorners / 2 + 1);
-    backward.reserve(numCorners / 2 + 1);
-    firstCorner.reserve(numCorners / 2 + 1);
-    for (std::uint32_t c = 0; c < numCorners; ++c) {
-        const std::uint32_t u = cornerVertex[c], w = cornerVertex[nextCorner(c)];
-        const std::uint64_t key =
-            u < w ? (std::uint64_t(u) << 32 | w) : (std::uint64_t(w) << 32 | u);
-        bool inserted = false;
-        const std::uint32_t e = edgeIndex.insert(key, inserted);
-        if (inserted) {
-            forward.push_back(0);
-            backward.push_back(0);
-            firstCorner.push_back(c);
-        }
-        (u < w ? forward : backward)[e] += 1;
-        halfEdge[c] = e;
-    }
-    const size_t numEdges = edgeIndex.size();
-    t.edges = numEdges;
-
-    // Pass 3: faces sharing an edge are one component; the corners at either end of a two-face
-    // edge belong to the same fan around their vertex.
-    DisjointSets faceSets(numFaces);
-    DisjointSets cornerSets(numCorners);
-    for (std::uint32_t c = 0; c < numCorners; ++c) {
-        const std::uint32_t e = halfEdge[c];
-        const std::uint32_t c0 = firstCorner[e];
-        if (c0 == c) continue;
-        faceSets.unite(cornerFace[c], cornerFace[c0]);
-        if (forward[e] + backward[e] != 2) continue;
-        const std::uint32_t c1 = nextCorner(c), c01 = nextCorner(c0);
-        if (cornerVertex[c] == cornerVertex[c0]) { // same direction (inconsistent, still a fan)
-            cornerSets.unite(c, c0);
-            cornerSets.unite(c1, c01);
-        } else {
-            cornerSets.unite(c, c01);
-            cornerSets.unite(c1, c0);
-        }
     }
 
-    // Pass 4: counts. Edges first (boundary, non-manifold, orientation).
-    std::vector<std::uint8_t> onNonManifoldEdge(numPoints, 0);
-    for (size_t e = 0; e < numEdges; ++e) {
-        const std::uint32_t uses = forward[e] + backward[e];
-        if (uses == 1) ++t.boundaryEdges;
-        if (uses > 2) {
-            ++t.nonManifoldEdges;
-            onNonManifoldEdge[cornerVertex[firstCorner[e]]] = 1;
-            onNonManifoldEdge[cornerVertex[nextCorner(firstCorner[e])]] = 1;
-        }
-        if (uses >= 2 && forward[e] != backward[e]) ++t.inconsistentEdges;
-    }
-
-    // Fans per vertex: distinct corner-set roots among its corners.
-    std::vector<std::uint32_t> fans(numPoints, 0);
-    std::vector<std::uint8_t> rootSeen(numCorners, 0);
-    std::vector<std::uint32_t> fanCorners; // one corner per fan
-    fanCorners.reserve(t.referencedPoints);
-    for (std::uint32_t c = 0; c < numCorners; ++c) {
-        const std::uint32_t r = cornerSets.find(c);
-        if (rootSeen[r]) continue;
-        rootSeen[r] = 1;
-        ++fans[cornerVertex[c]];
-        fanCorners.push_back(c);
-    }
-    std::vector<std::uint8_t> nonManifoldVertex(numPoints, 0);
-    for (size_t v = 0; v < numPoints; ++v) {
-        if (fans[v] > 1 || onNonManifoldEdge[v]) {
-            nonManifoldVertex[v] = 1;
-            ++t.nonManifoldVertices;
-        }
-    }
-
-    t.eulerCharacteristic =
-        std::int64_t(t.referencedPoints) - std::int64_t(numEdges) + std::int64_t(numFaces);
-
-    // Components, labelled 0.. in order of their first face.
-    std::vector<std::uint32_t> faceComponent(numFaces);
+    /// Pass 2: every undirected edge once; the half-edge leaving corner c is edge halfEdge[c].
+    void indexUndirectedEdges()
     {
+        KeyIndex edgeIndex(numCorners / 2 + 1);
+        halfEdge.resize(numCorners);
+        forward.reserve(numCorners / 2 + 1);
+        backward.reserve(numCorners / 2 + 1);
+        firstCorner.reserve(numCorners / 2 + 1);
+        for (std::uint32_t c = 0; c < numCorners; ++c) {
+            const std::uint32_t u = cornerVertex[c], w = cornerVertex[nextCorner(c)];
+            const std::uint64_t key =
+                u < w ? (std::uint64_t(u) << 32 | w) : (std::uint64_t(w) << 32 | u);
+            bool inserted = false;
+            const std::uint32_t e = edgeIndex.insert(key, inserted);
+            if (inserted) {
+                forward.push_back(0);
+                backward.push_back(0);
+                firstCorner.push_back(c);
+            }
+            (u < w ? forward : backward)[e] += 1;
+            halfEdge[c] = e;
+        }
+        numEdges = edgeIndex.size();
+        t.edges = numEdges;
+    }
+
+    /// Pass 3: faces sharing an edge are one component; the corners at either end of a two-face
+    /// edge belong to the same fan around their vertex.
+    void joinComponentsAndFans()
+    {
+        faceSets = DisjointSets(numFaces);
+        cornerSets = DisjointSets(numCorners);
+        for (std::uint32_t c = 0; c < numCorners; ++c) {
+            const std::uint32_t e = halfEdge[c];
+            const std::uint32_t c0 = firstCorner[e];
+            if (c0 == c) continue;
+            faceSets.unite(cornerFace[c], cornerFace[c0]);
+            if (forward[e] + backward[e] != 2) continue;
+            const std::uint32_t c1 = nextCorner(c), c01 = nextCorner(c0);
+            if (cornerVertex[c] == cornerVertex[c0]) { // same direction (inconsistent, still a fan)
+                cornerSets.unite(c, c0);
+                cornerSets.unite(c1, c01);
+            } else {
+                cornerSets.unite(c, c01);
+                cornerSets.unite(c1, c0);
+            }
+        }
+    }
+
+    /// Pass 4: counts. Edges first (boundary, non-manifold, orientation).
+    void countEdgeKinds()
+    {
+        onNonManifoldEdge.assign(numPoints, 0);
+        for (size_t e = 0; e < numEdges; ++e) {
+            const std::uint32_t uses = forward[e] + backward[e];
+            if (uses == 1) ++t.boundaryEdges;
+            if (uses > 2) {
+                ++t.nonManifoldEdges;
+                onNonManifoldEdge[cornerVertex[firstCorner[e]]] = 1;
+                onNonManifoldEdge[cornerVertex[nextCorner(firstCorner[e])]] = 1;
+            }
+            if (uses >= 2 && forward[e] != backward[e]) ++t.inconsistentEdges;
+        }
+    }
+
+    /// Pass 4, continued. Fans per vertex: distinct corner-set roots among its corners. A vertex
+    /// on several fans or on a non-manifold edge is non-manifold.
+    void countFansAndNonManifoldVertices()
+    {
+        fans.assign(numPoints, 0);
+        std::vector<std::uint8_t> rootSeen(numCorners, 0);
+        fanCorners.reserve(t.referencedPoints);
+        for (std::uint32_t c = 0; c < numCorners; ++c) {
+            const std::uint32_t r = cornerSets.find(c);
+            if (rootSeen[r]) continue;
+            rootSeen[r] = 1;
+            ++fans[cornerVertex[c]];
+            fanCorners.push_back(c);
+        }
+        nonManifoldVertex.assign(numPoints, 0);
+        for (size_t v = 0; v < numPoints; ++v) {
+            if (fans[v] > 1 || onNonManifoldEdge[v]) {
+                nonManifoldVertex[v] = 1;
+                ++t.nonManifoldVertices;
+            }
+        }
+    }
+
+    /// Pass 4, continued: the Euler characteristic, and components, labelled 0.. in order of
+    /// their first face.
+    void labelComponents()
+    {
+        t.eulerCharacteristic =
+            std::int64_t(t.referencedPoints) - std::int64_t(numEdges) + std::int64_t(numFaces);
+        faceComponent.resize(numFaces);
         std::vector<std::uint32_t> label(numFaces, kNone);
         std::uint32_t next = 0;
         for (std::uint32_t f = 0; f < numFaces; ++f) {
@@ -362,10 +402,24 @@ MeshTopology analyseMeshTopology(const PolygonMesh& mesh, const MeshTopologyOpti
         t.components = next;
     }
 
-    if (options.perComponent && t.components > 0) {
+    /// Pass 4, per component (when options.perComponent and there is a component): faces,
+    /// edges, vertices and boundary loops of each, then χ, genus and closedness, largest first.
+    void analyseComponents()
+    {
         const size_t nc = t.components;
-        std::vector<ComponentTopology> comps(nc);
-        std::vector<std::uint8_t> badManifold(nc, 0), badOrientation(nc, 0);
+        comps.resize(nc);
+        badManifold.assign(nc, 0);
+        badOrientation.assign(nc, 0);
+        countComponentFacesAndEdges();
+        countComponentVertices();
+        countComponentBoundaryLoops();
+        finishComponents();
+    }
+
+    /// Faces and edges per component; which components touch a non-manifold or inconsistent
+    /// edge.
+    void countComponentFacesAndEdges()
+    {
         for (size_t f = 0; f < numFaces; ++f) ++comps[faceComponent[f]].faces;
         for (size_t e = 0; e < numEdges; ++e) {
             const std::uint32_t k = faceComponent[cornerFace[firstCorner[e]]];
@@ -375,7 +429,11 @@ MeshTopology analyseMeshTopology(const PolygonMesh& mesh, const MeshTopologyOpti
             if (uses > 2) badManifold[k] = 1;
             if (uses >= 2 && forward[e] != backward[e]) badOrientation[k] = 1;
         }
-        // A fan lies in one component; a vertex counts once per component it touches.
+    }
+
+    /// A fan lies in one component; a vertex counts once per component it touches.
+    void countComponentVertices()
+    {
         std::vector<std::pair<std::uint32_t, std::uint32_t>> shared; // (vertex, component)
         for (std::uint32_t c : fanCorners) {
             const std::uint32_t v = cornerVertex[c];
@@ -390,9 +448,12 @@ MeshTopology analyseMeshTopology(const PolygonMesh& mesh, const MeshTopologyOpti
         std::sort(shared.begin(), shared.end());
         shared.erase(std::unique(shared.begin(), shared.end()), shared.end());
         for (const auto& vk : shared) ++comps[vk.second].vertices;
+    }
 
-        // Boundary loops: connected sets of boundary edges (well defined on manifold components,
-        // whose boundary vertices no other component touches).
+    /// Boundary loops: connected sets of boundary edges (well defined on manifold components,
+    /// whose boundary vertices no other component touches).
+    void countComponentBoundaryLoops()
+    {
         DisjointSets pointSets(numPoints);
         for (size_t e = 0; e < numEdges; ++e) {
             if (forward[e] + backward[e] != 1) continue;
@@ -406,7 +467,12 @@ MeshTopology analyseMeshTopology(const PolygonMesh& mesh, const MeshTopologyOpti
             loopSeen[r] = 1;
             ++comps[faceComponent[cornerFace[firstCorner[e]]]].boundaryLoops;
         }
-        for (size_t k = 0; k < nc; ++k) {
+    }
+
+    /// χ, genus and closedness of each component; hands them to @c t, largest (by faces) first.
+    void finishComponents()
+    {
+        for (size_t k = 0; k < comps.size(); ++k) {
             ComponentTopology& ct = comps[k];
             ct.eulerCharacteristic =
                 std::int64_t(ct.vertices) - std::int64_t(ct.edges) + std::int64_t(ct.faces);
@@ -425,35 +491,84 @@ MeshTopology analyseMeshTopology(const PolygonMesh& mesh, const MeshTopologyOpti
         t.componentTopology = std::move(comps);
     }
 
-    // Pass 5: geometry over every face as given (quads as (0,1,2) and (0,2,3)). Positions are
-    // taken relative to the first point so that a mesh far from the origin keeps its precision.
-    const Vec3d ref = numPoints ? toVec3d(mesh.points[0]) : Vec3d(0.0);
-    double area = 0.0, volume6 = 0.0;
-    const double areaTol = std::max(0.0, options.degenerateArea);
-    auto triangle = [&](std::uint32_t i, std::uint32_t j, std::uint32_t k) {
-        const Vec3d a = toVec3d(mesh.points[i]) - ref, b = toVec3d(mesh.points[j]) - ref,
-                    c = toVec3d(mesh.points[k]) - ref;
-        const double triArea = 0.5 * (b - a).cross(c - a).length();
-        area += triArea;
-        volume6 += a.dot(b.cross(c));
-        return triArea;
-    };
-    for (const openvdb::Vec3I& tri : mesh.triangles) {
-        const double a = triangle(tri[0], tri[1], tri[2]);
-        const bool repeated = tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2];
-        if (repeated || a <= areaTol) ++t.degenerateFaces;
+    /// Pass 5: geometry over every face as given (quads as (0,1,2) and (0,2,3)). Positions are
+    /// taken relative to the first point so that a mesh far from the origin keeps its precision.
+    void measureGeometry()
+    {
+        const Vec3d ref = numPoints ? toVec3d(mesh.points[0]) : Vec3d(0.0);
+        double area = 0.0, volume6 = 0.0;
+        const double areaTol = std::max(0.0, options.degenerateArea);
+        auto triangle = [&](std::uint32_t i, std::uint32_t j, std::uint32_t k) {
+            const Vec3d a = toVec3d(mesh.points[i]) - ref, b = toVec3d(mesh.points[j]) - ref,
+                        c = toVec3d(mesh.points[k]) - ref;
+            const double triArea = 0.5 * (b - a).cross(c - a).length();
+            area += triArea;
+            volume6 += a.dot(b.cross(c));
+            return triArea;
+        };
+        for (const openvdb::Vec3I& tri : mesh.triangles) {
+            const double a = triangle(tri[0], tri[1], tri[2]);
+            const bool repeated = tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2];
+            if (repeated || a <= areaTol) ++t.degenerateFaces;
+        }
+        for (const openvdb::Vec4I& q : mesh.quads) {
+            const double a0 = triangle(q[0], q[1], q[2]);
+            const double a1 = triangle(q[0], q[2], q[3]);
+            bool repeated = false;
+            for (int k = 0; k < 4; ++k)
+                for (int l = k + 1; l < 4; ++l) repeated = repeated || q[k] == q[l];
+            if (repeated || a0 <= areaTol || a1 <= areaTol) ++t.degenerateFaces;
+        }
+        t.area = area;
+        t.signedVolume = volume6 / 6.0;
     }
-    for (const openvdb::Vec4I& q : mesh.quads) {
-        const double a0 = triangle(q[0], q[1], q[2]);
-        const double a1 = triangle(q[0], q[2], q[3]);
-        bool repeated = false;
-        for (int k = 0; k < 4; ++k)
-            for (int l = k + 1; l < 4; ++l) repeated = repeated || q[k] == q[l];
-        if (repeated || a0 <= areaTol || a1 <= areaTol) ++t.degenerateFaces;
-    }
-    t.area = area;
-    t.signedVolume = volume6 / 6.0;
 
+    const PolygonMesh& mesh;
+    const MeshTopologyOptions& options;
+    MeshTopology& t;
+    const size_t numPoints;
+
+    // Pass 1
+    /// Corners of topological face f: [faceStart[f], faceStart[f+1]).
+    std::vector<std::uint32_t> faceStart;
+    std::vector<std::uint32_t> cornerVertex;
+    std::vector<std::uint32_t> cornerFace;
+    size_t numFaces = 0; // topological faces
+    size_t numCorners = 0;
+    // Pass 2
+    std::vector<std::uint32_t> halfEdge;
+    std::vector<std::uint32_t> forward, backward, firstCorner;
+    size_t numEdges = 0;
+    // Pass 3
+    DisjointSets faceSets{0};
+    DisjointSets cornerSets{0};
+    // Pass 4
+    std::vector<std::uint8_t> onNonManifoldEdge;
+    std::vector<std::uint32_t> fans;
+    std::vector<std::uint32_t> fanCorners; // one corner per fan
+    std::vector<std::uint8_t> nonManifoldVertex;
+    std::vector<std::uint32_t> faceComponent;
+    // Pass 4, per component
+    std::vector<ComponentTopology> comps;
+    std::vector<std::uint8_t> badManifold, badOrientation;
+};
+
+} // namespace
+
+MeshTopology analyseMeshTopology(const PolygonMesh& mesh, const MeshTopologyOptions& options)
+{
+    MeshTopology t;
+    TopologyPasses passes(mesh, options, t);
+    passes.countInputAndCheckSize();
+    passes.layOutTopologicalFaces();
+    passes.mapCornersToFacesAndCountReferencedPoints();
+    passes.indexUndirectedEdges();
+    passes.joinComponentsAndFans();
+    passes.countEdgeKinds();
+    passes.countFansAndNonManifoldVertices();
+    passes.labelComponents();
+    if (options.perComponent && t.components > 0) passes.analyseComponents();
+    passes.measureGeometry();
     t.duplicatedPoints = countDuplicatedPoints(mesh.points, options.duplicateTolerance);
     return t;
 }

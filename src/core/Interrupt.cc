@@ -8,12 +8,16 @@ namespace bccvdb {
 Progress::Progress(Interrupter* interrupter, const char* name)
     : mInterrupter(interrupter), mName(name ? name : "")
 {
-    if (mInterrupter) mInterrupter->start(name);
+    if (mInterrupter) mInterrupter->start(mName.c_str()); // ours: lives as long as the operation
 }
 
 Progress::~Progress()
 {
-    if (mInterrupter) mInterrupter->end();
+    // Also runs while an exception unwinds: a host's end() that throws must not terminate us.
+    try {
+        if (mInterrupter) mInterrupter->end();
+    } catch (...) {
+    }
 }
 
 void Progress::beginStage(double from, double to, std::uint64_t units)

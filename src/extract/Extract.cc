@@ -788,13 +788,14 @@ struct Extractor {
     }
 
     std::uint64_t* passes = nullptr; ///< the caller's cellPassCounter()
-    Progress* progress = nullptr;    ///< the call's: count is its stage [0.1, 0.55], generate [0.55, 1]
+    Progress* progress = nullptr;    ///< the call's: count [0.1, 0.5], recount [0.5, 0.55], generate [0.55, 1]
     std::string purpose;             ///< for refusals: "meshing with ... at isovalue ..."
 
-    void countAll()
+    /// @param recount the rare second count (owners added): its own share of the progress
+    void countAll(bool recount = false)
     {
         ++*passes;
-        progress->beginStage(0.1, 0.55, ownerKeys.size());
+        progress->beginStage(recount ? 0.5 : 0.1, recount ? 0.55 : 0.5, ownerKeys.size());
         switch (cells.front().nv) {
         case 4: forEachOwner([&](size_t o, Accessor* acc) { count<4>(o, acc); }); break;
         case 6: forEachOwner([&](size_t o, Accessor* acc) { count<6>(o, acc); }); break;
@@ -883,6 +884,7 @@ ExtractionResult extractImpl(const TreeT& primaryTree, const TreeT* secondaryTre
 
         Extractor<TreeT> ex(scan, xform, iso, options.boundary, cells);
         ex.countVisited = options.countVisitedCells;
+        // (Without it the count pass skips the cells it would only count; report none then.)
         ex.passes = passes;
         ex.progress = &progress;
         ex.purpose = purpose.str();
@@ -911,14 +913,14 @@ ExtractionResult extractImpl(const TreeT& primaryTree, const TreeT* secondaryTre
                 }
             }
             ex.setOwners(std::move(all), std::move(allCand), std::move(allVisited), false);
-            ex.countAll();
+            ex.countAll(true);
         }
 
         const size_t no = ex.ownerKeys.size();
         std::vector<size_t> triBase(no + 1, 0);
         for (size_t o = 0; o < no; ++o) {
             triBase[o + 1] = triBase[o] + ex.owners.triangles[o];
-            st.cellsVisited += ex.owners.cellsVisited[o];
+            if (options.countVisitedCells) st.cellsVisited += ex.owners.cellsVisited[o];
             st.cellsIntersected += ex.owners.cellsIntersected[o];
         }
         // The counts are exact: check the mesh against the memory bound before allocating it.

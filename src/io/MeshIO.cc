@@ -428,163 +428,311 @@ private:
     PlyEncoding mEnc;
 };
 
-PolygonMesh readPly(const std::string& path, const std::string& data, std::vector<Vec3s>* normals)
-{
-    // Header: lines up to and including "end_header".
-    size_t pos = 0;
+/// What a PLY header says: the body's encoding, its elements in order, and where it starts.
+struct PlyHeader {
+    PlyEncoding encoding = PlyEncoding::Ascii;
     std::vector<PlyElement> elements;
-    bool haveFormat = false;
-    PlyEncoding enc = PlyEncoding::Ascii;
-    int lineNo = 0;
-    bool ended = false;
-    while (pos < data.size()) {
-        size_t eol = data.find('\n', pos);
-        if (eol == std::string::npos) bad(path, "the header has no end_header line");
-        std::string line = data.substr(pos, eol - pos);
-        pos = eol + 1;
-        ++lineNo;
-        if (!line.empty() && line.back() == '\r') line.pop_back();
-        std::istringstream ls(line);
-        std::string key;
-        ls >> key;
-        auto headerError = [&](const std::string& why) {
-            bad(path, "header line " + std::to_string(lineNo) + " ('" + line + "'): " + why);
-        };
-        if (lineNo == 1) {
-            if (key != "ply") bad(path, "not a PLY file (no 'ply' first line)");
-            continue;
-        }
-        if (key.empty() || key == "comment" || key == "obj_info") continue;
-        if (key == "format") {
-            std::string f, version;
-            ls >> f >> version;
-            if (f == "ascii")
-                enc = PlyEncoding::Ascii;
-            else if (f == "binary_little_endian")
-                enc = PlyEncoding::BinaryLE;
-            else if (f == "binary_big_endian")
-                enc = PlyEncoding::BinaryBE;
-            else
-                headerError("unknown format '" + f + "'");
-            haveFormat = true;
-        } else if (key == "element") {
-            PlyElement e;
-            long long count = -1;
-            ls >> e.name >> count;
-            if (!ls || count < 0) headerError("expected 'element NAME COUNT'");
-            e.count = std::uint64_t(count);
-            elements.push_back(e);
-        } else if (key == "property") {
-            if (elements.empty()) headerError("a property before any element");
-            PlyProperty p;
-            std::string t;
-            ls >> t;
-            if (t == "list") {
-                std::string ct, it;
-                ls >> ct >> it >> p.name;
-                if (!plyType(ct, p.countType) || p.countType.isFloat || !plyType(it, p.type)) {
-                    headerError("bad list property types");
-                }
-                p.isList = true;
-            } else {
-                ls >> p.name;
-                if (!plyType(t, p.type)) headerError("unknown property type '" + t + "'");
-            }
-            if (p.name.empty()) headerError("a property without a name");
-            elements.back().props.push_back(p);
-        } else if (key == "end_header") {
-            ended = true;
-            break;
-        } else {
-            headerError("unknown keyword '" + key + "'");
-        }
-    }
-    if (!ended) bad(path, "the header has no end_header line");
-    if (!haveFormat) bad(path, "the header has no format line");
+    size_t bodyStart = 0; ///< the byte after the end_header line
+};
 
-    PolygonMesh mesh;
-    std::vector<Vec3s> norms;
-    bool haveNormals = false;
-    PlyBody body(path, data, pos, enc);
-    std::vector<openvdb::Index> corners;
-    for (const PlyElement& e : elements) {
+/// Parses a PLY header: lines up to and including "end_header".
+class PlyHeaderParser
+{
+public:
+    PlyHeaderParser(const std::string& path, const std::string& data)
+        : mPath(path)
+        , mData(data)
+    {
+    }
+
+    PlyHeader parse()
+    {
+        size_t& pos = mHeader.bodyStart;
+        bool ended = false;
+        while (pos < mData.size()) {
+            size_t eol = mData.find('\n', pos);
+            if (eol == std::string::npos) bad(mPath, "the header has no end_header line");
+            mLine = mData.substr(pos, eol - pos);
+            pos = eol + 1;
+            ++mLineNo;
+            if (!mLine.empty() && mLine.back() == '\r') mLine.pop_back();
+            std::istringstream ls(mLine);
+            std::string key;
+            ls >> key;
+            if (mLineNo == 1) {
+                if (key != "ply") bad(mPath, "not a PLY file (no 'ply' first line)");
+                continue;
+            }
+            if (key.empty() || key == "comment" || key == "obj_info") continue;
+            if (key == "format") {
+                parseFormat(ls);
+            } else if (key == "element") {
+                parseElement(ls);
+            } else if (key == "property") {
+                parseProperty(ls);
+            } else if (key == "end_header") {
+                ended = true;
+                break;
+            } else {
+                headerError("unknown keyword '" + key + "'");
+            }
+        }
+        if (!ended) bad(mPath, "the header has no end_header line");
+        if (!mHaveFormat) bad(mPath, "the header has no format line");
+        return std::move(mHeader);
+    }
+
+private:
+    /// "format ascii|binary_little_endian|binary_big_endian VERSION"
+    void parseFormat(std::istringstream& ls)
+    {
+        std::string f, version;
+        ls >> f >> version;
+        if (f == "ascii")
+            mHeader.encoding = PlyEncoding::Ascii;
+        else if (f == "binary_little_endian")
+            mHeader.encoding = PlyEncoding::BinaryLE;
+        else if (f == "binary_big_endian")
+            mHeader.encoding = PlyEncoding::BinaryBE;
+        else
+            headerError("unknown format '" + f + "'");
+        mHaveFormat = true;
+    }
+
+    /// "element NAME COUNT"
+    void parseElement(std::istringstream& ls)
+    {
+        PlyElement e;
+        long long count = -1;
+        ls >> e.name >> count;
+        if (!ls || count < 0) headerError("expected 'element NAME COUNT'");
+        e.count = std::uint64_t(count);
+        mHeader.elements.push_back(e);
+    }
+
+    /// "property TYPE NAME" or "property list COUNTTYPE ITEMTYPE NAME", for the last element.
+    void parseProperty(std::istringstream& ls)
+    {
+        if (mHeader.elements.empty()) headerError("a property before any element");
+        PlyProperty p;
+        std::string t;
+        ls >> t;
+        if (t == "list") {
+            std::string ct, it;
+            ls >> ct >> it >> p.name;
+            if (!plyType(ct, p.countType) || p.countType.isFloat || !plyType(it, p.type)) {
+                headerError("bad list property types");
+            }
+            p.isList = true;
+        } else {
+            ls >> p.name;
+            if (!plyType(t, p.type)) headerError("unknown property type '" + t + "'");
+        }
+        if (p.name.empty()) headerError("a property without a name");
+        mHeader.elements.back().props.push_back(p);
+    }
+
+    [[noreturn]] void headerError(const std::string& why) const
+    {
+        bad(mPath, "header line " + std::to_string(mLineNo) + " ('" + mLine + "'): " + why);
+    }
+
+    const std::string& mPath;
+    const std::string& mData;
+    PlyHeader mHeader;
+    bool mHaveFormat = false;
+    int mLineNo = 0;
+    std::string mLine; ///< the current line, without its line end
+};
+
+/// Reads the elements of a PLY body, in header order, into a mesh: the vertex element's
+/// positions (and normals, if it has nx, ny, nz), the face element's vertex index lists;
+/// everything else is read past.
+class PlyElementReader
+{
+public:
+    PlyElementReader(const std::string& path, const std::string& data, const PlyHeader& header,
+        PolygonMesh& mesh)
+        : mPath(path)
+        , mBody(path, data, header.bodyStart, header.encoding)
+        , mMesh(mesh)
+    {
+    }
+
+    void read(const PlyElement& e)
+    {
         const bool isVertex = e.name == "vertex";
         const bool isFace = e.name == "face";
-        int xyz[3] = {-1, -1, -1}, nxyz[3] = {-1, -1, -1}, list = -1;
-        for (int i = 0; i < int(e.props.size()); ++i) {
-            const std::string& n = e.props[i].name;
-            if (isVertex && !e.props[i].isList) {
-                for (int a = 0; a < 3; ++a) {
-                    if (n == std::string(1, char('x' + a))) xyz[a] = i;
-                    if (n == std::string("n") + char('x' + a)) nxyz[a] = i;
-                }
-            }
-            if (isFace && e.props[i].isList && (n == "vertex_indices" || n == "vertex_index"))
-                list = i;
-        }
+        int xyz[3] = {-1, -1, -1}, nxyz[3] = {-1, -1, -1};
+        if (isVertex) findVertexProperties(e, xyz, nxyz);
+        const int list = isFace ? findFaceList(e) : -1;
         if (isVertex && (xyz[0] < 0 || xyz[1] < 0 || xyz[2] < 0)) {
-            bad(path, "element vertex lacks one of the properties x, y, z");
+            bad(mPath, "element vertex lacks one of the properties x, y, z");
         }
-        if (isFace && list < 0) bad(path, "element face has no list property vertex_indices");
+        if (isFace && list < 0) bad(mPath, "element face has no list property vertex_indices");
         const bool withNormals = isVertex && nxyz[0] >= 0 && nxyz[1] >= 0 && nxyz[2] >= 0;
         // Every item takes at least one byte (binary) or two characters (ASCII): a count beyond
         // that is a damaged header, not a reason to allocate.
-        if (!e.props.empty() && e.count > body.remaining()) {
-            bad(path, "element " + e.name + " announces " + std::to_string(e.count) +
-                          " items, more than the file can hold");
+        if (!e.props.empty() && e.count > mBody.remaining()) {
+            bad(mPath, "element " + e.name + " announces " + std::to_string(e.count) +
+                           " items, more than the file can hold");
         }
         if (isVertex) {
-            mesh.points.reserve(size_t(e.count));
-            if (withNormals) norms.reserve(size_t(e.count));
-            haveNormals = withNormals;
+            readVertices(e, xyz, withNormals ? nxyz : nullptr);
+        } else if (isFace) {
+            readFaces(e, list);
+        } else {
+            skipElement(e);
         }
+    }
+
+    /// The normals read with the (last) vertex element, if it had them; else none.
+    std::vector<Vec3s> takeNormals()
+    {
+        return mHaveNormals ? std::move(mNormals) : std::vector<Vec3s>();
+    }
+
+private:
+    /// The (last) scalar properties named x, y, z and nx, ny, nz, or -1.
+    static void findVertexProperties(const PlyElement& e, int xyz[3], int nxyz[3])
+    {
+        for (int i = 0; i < int(e.props.size()); ++i) {
+            const std::string& n = e.props[i].name;
+            if (e.props[i].isList) continue;
+            for (int a = 0; a < 3; ++a) {
+                if (n == std::string(1, char('x' + a))) xyz[a] = i;
+                if (n == std::string("n") + char('x' + a)) nxyz[a] = i;
+            }
+        }
+    }
+
+    /// The (last) list property named vertex_indices or vertex_index, or -1.
+    static int findFaceList(const PlyElement& e)
+    {
+        int list = -1;
+        for (int i = 0; i < int(e.props.size()); ++i) {
+            const std::string& n = e.props[i].name;
+            if (e.props[i].isList && (n == "vertex_indices" || n == "vertex_index")) list = i;
+        }
+        return list;
+    }
+
+    /// One point per item from properties @a xyz, and one normal from @a nxyz unless null.
+    void readVertices(const PlyElement& e, const int xyz[3], const int* nxyz)
+    {
+        mMesh.points.reserve(size_t(e.count));
+        if (nxyz) mNormals.reserve(size_t(e.count));
+        mHaveNormals = nxyz != nullptr;
         const std::string what = "element " + e.name;
         std::vector<double> vals(e.props.size());
         for (std::uint64_t item = 0; item < e.count; ++item) {
             for (size_t i = 0; i < e.props.size(); ++i) {
                 const PlyProperty& p = e.props[i];
-                if (!p.isList) {
-                    vals[i] = body.read(p.type, what.c_str());
-                    continue;
-                }
-                const double n = body.read(p.countType, what.c_str());
-                if (n < 0 || n != std::floor(n) || n > double(body.remaining())) {
-                    bad(path, what + " item " + std::to_string(item) + " has a list of " +
-                                  std::to_string(n) + " entries");
-                }
-                const bool keep = isFace && int(i) == list;
-                if (keep) corners.clear();
-                for (std::uint64_t k = 0; k < std::uint64_t(n); ++k) {
-                    const double v = body.read(p.type, what.c_str());
-                    if (keep) {
-                        if (v < 0 || v != std::floor(v) ||
-                            v > double(std::numeric_limits<openvdb::Index>::max())) {
-                            bad(path, "face " + std::to_string(item) + " has a bad vertex index " +
-                                          std::to_string(v));
-                        }
-                        corners.push_back(openvdb::Index(v));
-                    }
-                }
-                if (keep) {
-                    if (corners.size() < 3) {
-                        bad(path, "face " + std::to_string(item) + " has " +
-                                      std::to_string(corners.size()) + " corners");
-                    }
-                    addFace(mesh, corners);
+                if (p.isList) {
+                    skipList(p, what, item);
+                } else {
+                    vals[i] = mBody.read(p.type, what.c_str());
                 }
             }
-            if (isVertex) {
-                mesh.points.emplace_back(
-                    float(vals[xyz[0]]), float(vals[xyz[1]]), float(vals[xyz[2]]));
-                if (withNormals) {
-                    norms.emplace_back(
-                        float(vals[nxyz[0]]), float(vals[nxyz[1]]), float(vals[nxyz[2]]));
+            mMesh.points.emplace_back(
+                float(vals[xyz[0]]), float(vals[xyz[1]]), float(vals[xyz[2]]));
+            if (nxyz) {
+                mNormals.emplace_back(
+                    float(vals[nxyz[0]]), float(vals[nxyz[1]]), float(vals[nxyz[2]]));
+            }
+        }
+    }
+
+    /// One face per item from list property @a list; other properties are read past.
+    void readFaces(const PlyElement& e, int list)
+    {
+        const std::string what = "element " + e.name;
+        for (std::uint64_t item = 0; item < e.count; ++item) {
+            for (size_t i = 0; i < e.props.size(); ++i) {
+                const PlyProperty& p = e.props[i];
+                if (!p.isList) {
+                    mBody.read(p.type, what.c_str());
+                } else if (int(i) == list) {
+                    readFace(p, what, item);
+                } else {
+                    skipList(p, what, item);
                 }
             }
         }
     }
+
+    /// Reads past every item of an element the mesh does not use.
+    void skipElement(const PlyElement& e)
+    {
+        const std::string what = "element " + e.name;
+        for (std::uint64_t item = 0; item < e.count; ++item) {
+            for (size_t i = 0; i < e.props.size(); ++i) {
+                const PlyProperty& p = e.props[i];
+                if (p.isList) {
+                    skipList(p, what, item);
+                } else {
+                    mBody.read(p.type, what.c_str());
+                }
+            }
+        }
+    }
+
+    /// The length of list property @a p of item @a item: a whole number no larger than what
+    /// the rest of the file could hold.
+    std::uint64_t readListLength(const PlyProperty& p, const std::string& what, std::uint64_t item)
+    {
+        const double n = mBody.read(p.countType, what.c_str());
+        if (n < 0 || n != std::floor(n) || n > double(mBody.remaining())) {
+            bad(mPath, what + " item " + std::to_string(item) + " has a list of " +
+                           std::to_string(n) + " entries");
+        }
+        return std::uint64_t(n);
+    }
+
+    void skipList(const PlyProperty& p, const std::string& what, std::uint64_t item)
+    {
+        const std::uint64_t n = readListLength(p, what, item);
+        for (std::uint64_t k = 0; k < n; ++k) mBody.read(p.type, what.c_str());
+    }
+
+    /// Face @a item: its list of vertex indices (each a whole number that fits an Index, at
+    /// least three of them), added as a triangle, a quad or a fan of triangles.
+    void readFace(const PlyProperty& p, const std::string& what, std::uint64_t item)
+    {
+        const std::uint64_t n = readListLength(p, what, item);
+        mCorners.clear();
+        for (std::uint64_t k = 0; k < n; ++k) {
+            const double v = mBody.read(p.type, what.c_str());
+            if (v < 0 || v != std::floor(v) ||
+                v > double(std::numeric_limits<openvdb::Index>::max())) {
+                bad(mPath, "face " + std::to_string(item) + " has a bad vertex index " +
+                               std::to_string(v));
+            }
+            mCorners.push_back(openvdb::Index(v));
+        }
+        if (mCorners.size() < 3) {
+            bad(mPath, "face " + std::to_string(item) + " has " + std::to_string(mCorners.size()) +
+                           " corners");
+        }
+        addFace(mMesh, mCorners);
+    }
+
+    const std::string& mPath;
+    PlyBody mBody;
+    PolygonMesh& mMesh;
+    std::vector<Vec3s> mNormals;
+    bool mHaveNormals = false;
+    std::vector<openvdb::Index> mCorners; ///< reused from face to face
+};
+
+PolygonMesh readPly(const std::string& path, const std::string& data, std::vector<Vec3s>* normals)
+{
+    const PlyHeader header = PlyHeaderParser(path, data).parse();
+    PolygonMesh mesh;
+    PlyElementReader reader(path, data, header, mesh);
+    for (const PlyElement& e : header.elements) reader.read(e);
     checkIndices(path, mesh);
-    if (normals) *normals = haveNormals ? std::move(norms) : std::vector<Vec3s>();
+    if (normals) *normals = reader.takeNormals();
     return mesh;
 }
 

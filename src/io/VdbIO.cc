@@ -373,8 +373,9 @@ VdbContents readVdb(const std::string& path)
 
 BccFloatGrid readBccVolume(const std::string& path, const std::string& name)
 {
-    const VdbContents contents = readVdb(path);
-    return contents.bccVolume(name);
+    VdbContents contents = readVdb(path);
+    // The volume itself, not a copy of it: the rest of the file goes with `contents`.
+    return std::move(const_cast<BccFloatGrid&>(contents.bccVolume(name)));
 }
 
 namespace {
@@ -409,19 +410,24 @@ void writeVdb(const std::string& path, const std::vector<BccFloatGrid>& bcc,
     const std::vector<std::string>& inputs)
 {
     VdbOutput out;
-    out.bcc = bcc;
+    for (const BccFloatGrid& v : bcc) out.bcc.push_back(&v);
     out.cartesian = cartesian;
     out.metadata = metadata;
     writeVdb(path, out, inputs);
 }
 
-void writeVdb(const std::string& path, const VdbOutput& out, const std::vector<std::string>& inputs)
+void writeVdb(const std::string& path, const VdbOutput& out, const std::vector<std::string>& inputs,
+    Interrupter* interrupter)
 {
     openvdb::initialize();
+    // OpenVDB writes the archive in one call: the interrupter is asked before and after it.
+    const std::string what = "writing " + path;
+    Progress progress(interrupter, what.c_str());
+    progress.check();
     openvdb::GridCPtrVec grids;
     std::vector<std::string> names;
-    for (const BccFloatGrid& v : out.bcc) addPair(v, path, names, grids);
-    for (const BccDoubleGrid& v : out.bccDouble) addPair(v, path, names, grids);
+    for (const BccFloatGrid* v : out.bcc) addPair(*v, path, names, grids);
+    for (const BccDoubleGrid* v : out.bccDouble) addPair(*v, path, names, grids);
     const openvdb::GridCPtrVec& cartesian = out.cartesian;
     const openvdb::MetaMap& metadata = out.metadata;
     for (const openvdb::GridBase::ConstPtr& g : cartesian) {
@@ -453,12 +459,15 @@ void writeVdb(const std::string& path, const VdbOutput& out, const std::vector<s
         ArchiveWriter().writeTo(os, grids, metadata);
         os.flush();
         os.close();
+        progress.finish(); // the last chance to stop: nothing is in place yet
     } catch (const std::ios_base::failure&) {
         const int err = errno;
         OPENVDB_THROW(openvdb::IoError,
             "cannot write '" << path << "': writing '" << file.tempPath()
                              << "' failed: " << (err ? errorText(err) : "I/O error"));
     } catch (const openvdb::IoError&) {
+        throw;
+    } catch (const InterruptedError&) {
         throw;
     } catch (const openvdb::Exception& e) {
         OPENVDB_THROW(openvdb::IoError, "cannot write '" << path << "': " << oneLine(e.what()));
@@ -473,9 +482,9 @@ void writeVdb(
     VdbOutput out;
     for (size_t i = 0; i < contents.bcc.size(); ++i) {
         if (i < contents.bccDouble.size() && contents.bccDouble[i]) {
-            out.bccDouble.push_back(*contents.bccDouble[i]);
+            out.bccDouble.push_back(&*contents.bccDouble[i]);
         } else {
-            out.bcc.push_back(contents.bcc[i]);
+            out.bcc.push_back(&contents.bcc[i]);
         }
     }
     out.cartesian.assign(contents.cartesian.begin(), contents.cartesian.end());

@@ -72,14 +72,40 @@ std::int64_t floorDivSqrt2(std::int64_t x)
 {
     return floorDiv(floorMulSqrt2(x), 2);
 }
-std::int64_t ceilMulSqrt2(std::int64_t x)
+
+/// floor(v) where v = x·s is computed in double: a v within 1e-9 (relative) of an integer is
+/// that integer, so that exact multiples (scale 1, 2, 0.5) land on their integers.
+std::int64_t tolerantFloor(double v)
 {
-    return -floorMulSqrt2(-x);
+    const double r = std::round(v);
+    if (std::abs(v - r) <= 1e-9 * std::max(1.0, std::abs(v))) return std::int64_t(r);
+    return std::int64_t(std::floor(v));
 }
-std::int64_t ceilDivSqrt2(std::int64_t x)
+
+/// A ratio of spacings the resampler accepts: finite and in [1/8, 8] (beyond, one lattice is so
+/// much finer than the other that the kernel's taps, or the leaves, explode).
+double checkedScale(double s)
 {
-    return -floorDivSqrt2(-x);
+    if (!(s >= 0.125 && s <= 8.0)) {
+        std::ostringstream os;
+        os << "the BCC spacing must be between h/8 and 8h (scale in [0.125, 8]), got scale " << s;
+        OPENVDB_THROW(openvdb::ValueError, os.str());
+    }
+    return s;
 }
+
+/// The ratio s = T/h of the two lattices' spacings, with the floors and ceilings of x·s and x/s
+/// the index boxes need: in exact integer arithmetic for s = √2 (the paper's density, and the
+/// default), in tolerant double arithmetic for any other s.
+struct LatticeScale {
+    double s;
+    bool sqrt2;
+    explicit LatticeScale(double scale) : s(scale), sqrt2(scale == kSqrt2) {}
+    std::int64_t floorTimes(std::int64_t x) const { return sqrt2 ? floorMulSqrt2(x) : tolerantFloor(double(x) * s); }
+    std::int64_t ceilTimes(std::int64_t x) const { return -floorTimes(-x); }
+    std::int64_t floorOver(std::int64_t x) const { return sqrt2 ? floorDivSqrt2(x) : tolerantFloor(double(x) / s); }
+    std::int64_t ceilOver(std::int64_t x) const { return -floorOver(-x); }
+};
 
 // ---------------------------------------------------------------------------------------------
 // Kernels and 1D weight tables
@@ -352,17 +378,17 @@ void accumulateSeparable(AccessorT& acc, const std::array<const AxisTable*, 3>& 
 }
 
 /// @brief BCC → Cartesian, linear on the Delaunay tetrahedra or nearest sample, one leaf.
-/// Positions are in primary index space: voxel j lies at x = j/√2.
+/// Positions are in primary index space: voxel j lies at x = j/s (s = T/h).
 template <typename AccessorT>
-void accumulateBccPointwise(AccessorT& primary, AccessorT& secondary, ResampleFilter filter,
+void accumulateBccPointwise(AccessorT& primary, AccessorT& secondary, ResampleFilter filter, double scale,
     const Coord& origin, LeafAccum& out)
 {
     for (int q = 0; q < kLeafDim; ++q) {
         for (int r = 0; r < kLeafDim; ++r) {
             for (int p = 0; p < kLeafDim; ++p) {
                 const int offset = (q << 6) | (r << 3) | p;
-                const Vec3d x(double(origin.x() + q) / kSqrt2, double(origin.y() + r) / kSqrt2,
-                    double(origin.z() + p) / kSqrt2);
+                const Vec3d x(double(origin.x() + q) / scale, double(origin.y() + r) / scale,
+                    double(origin.z() + p) / scale);
                 // Nearest sample of either lattice (also the value of inactive outputs).
                 const Coord np(int(std::floor(x.x() + 0.5)), int(std::floor(x.y() + 0.5)),
                     int(std::floor(x.z() + 0.5)));
@@ -591,7 +617,9 @@ template <typename TreeT>
 void insertLeaves(TreeT& tree, OutputLeaves<typename TreeT::LeafNodeType>& leaves)
 {
     for (auto& leaf : leaves) {
-        if (leaf) tree.addLeaf(leaf.release());
+        if (!leaf) continue;
+        tree.addLeaf(leaf.get()); // the tree owns it from here (addLeaf may throw bad_alloc first)
+        leaf.release();
     }
     leaves.clear();
 }
@@ -653,6 +681,25 @@ template <typename ValueT> std::uint64_t workerBytes(double ratio, double radius
                                     block * (sizeof(ValueT) + 1) + // values, on
                                     2 * kLeafDim * side * side * (sizeof(double) + 1); // c1/a1, c2/a2
     return saturatingMul(std::uint64_t(std::max(1, tbb::this_task_arena::max_concurrency())), perThread);
+}
+
+/// The BCC spacing over the Cartesian one for resampleToBcc: spacing/h when spacing= is given,
+/// else scale.
+double bccScale(const ResampleOptions& options, double h)
+{
+    if (options.spacing < 0.0 || std::isnan(options.spacing)) {
+        OPENVDB_THROW(openvdb::ValueError, "the BCC spacing must be positive (or 0 for scale=)");
+    }
+    return checkedScale(options.spacing > 0.0 ? options.spacing / h : options.scale);
+}
+
+/// The same ratio for resampleToCartesian, from the BCC spacing T.
+double cartesianScale(const ResampleOptions& options, double T)
+{
+    if (options.spacing < 0.0 || std::isnan(options.spacing)) {
+        OPENVDB_THROW(openvdb::ValueError, "the Cartesian spacing must be positive (or 0 for scale=)");
+    }
+    return checkedScale(options.spacing > 0.0 ? T / options.spacing : options.scale);
 }
 
 Kernel checkedKernel(const ResampleOptions& options)
@@ -761,20 +808,23 @@ double kaiserWindowedSinc(double d, double radius, double alpha)
     return sinc * besselI0(alpha * std::sqrt(1.0 - q * q)) / besselI0(alpha);
 }
 
-openvdb::Coord bccDimensions(const openvdb::Coord& d)
+openvdb::Coord bccDimensions(const openvdb::Coord& d, double scale)
 {
-    return openvdb::Coord(
-        int(floorDivSqrt2(d.x())), int(floorDivSqrt2(d.y())), int(floorMulSqrt2(d.z())));
+    const LatticeScale sc(checkedScale(scale));
+    // Planes are T/2 apart: floor(2Z/s) of them (floor(Z·√2) at the default).
+    return openvdb::Coord(int(sc.floorOver(d.x())), int(sc.floorOver(d.y())), int(sc.floorOver(2 * std::int64_t(d.z()))));
 }
 
-BccBox bccBoxForCartesianBox(const openvdb::CoordBBox& box)
+BccBox bccBoxForCartesianBox(const openvdb::CoordBBox& box, double scale)
 {
+    const LatticeScale sc(checkedScale(scale));
     BccBox out;
     if (box.empty()) return out;
     const Coord a = box.min(), b = box.max();
-    const int x0 = int(ceilDivSqrt2(a.x())), x1 = int(floorDivSqrt2(std::int64_t(b.x()) + 1)) - 1;
-    const int y0 = int(ceilDivSqrt2(a.y())), y1 = int(floorDivSqrt2(std::int64_t(b.y()) + 1)) - 1;
-    const std::int64_t kk0 = ceilMulSqrt2(a.z()), kk1 = floorMulSqrt2(std::int64_t(b.z()) + 1) - 1;
+    const int x0 = int(sc.ceilOver(a.x())), x1 = int(sc.floorOver(std::int64_t(b.x()) + 1)) - 1;
+    const int y0 = int(sc.ceilOver(a.y())), y1 = int(sc.floorOver(std::int64_t(b.y()) + 1)) - 1;
+    const std::int64_t kk0 = sc.ceilOver(2 * std::int64_t(a.z()));
+    const std::int64_t kk1 = sc.floorOver(2 * (std::int64_t(b.z()) + 1)) - 1;
     // Plane kk: primary k = kk/2 (kk even), secondary k = (kk−1)/2 (kk odd).
     const int p0 = int(-floorDiv(-kk0, 2)), p1 = int(floorDiv(kk1, 2));
     const int s0 = int(-floorDiv(-(kk0 - 1), 2)), s1 = int(floorDiv(kk1 - 1, 2));
@@ -786,8 +836,9 @@ BccBox bccBoxForCartesianBox(const openvdb::CoordBBox& box)
     return out;
 }
 
-openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box)
+openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box, double scale)
 {
+    const LatticeScale sc(checkedScale(scale));
     const bool hp = !box.primary.empty(), hs = !box.secondary.empty();
     if (!hp && !hs) return CoordBBox();
     Coord lo, hi;
@@ -796,8 +847,8 @@ openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box)
             hs ? box.secondary.min()[a] : std::numeric_limits<int>::max());
         const int i1 = std::max(hp ? box.primary.max()[a] : std::numeric_limits<int>::lowest(),
             hs ? box.secondary.max()[a] : std::numeric_limits<int>::lowest());
-        lo[a] = int(ceilMulSqrt2(i0));
-        hi[a] = int(ceilMulSqrt2(std::int64_t(i1) + 1)) - 1;
+        lo[a] = int(sc.ceilTimes(i0));
+        hi[a] = int(sc.ceilTimes(std::int64_t(i1) + 1)) - 1;
     }
     std::int64_t kk0 = std::numeric_limits<std::int64_t>::max();
     std::int64_t kk1 = std::numeric_limits<std::int64_t>::lowest();
@@ -809,8 +860,9 @@ openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box)
         kk0 = std::min<std::int64_t>(kk0, 2 * std::int64_t(box.secondary.min().z()) + 1);
         kk1 = std::max<std::int64_t>(kk1, 2 * std::int64_t(box.secondary.max().z()) + 1);
     }
-    lo[2] = int(ceilDivSqrt2(kk0));
-    hi[2] = int(ceilDivSqrt2(kk1 + 1)) - 1;
+    // Plane kk lies at kk·s/2 voxels: ceil(kk·s/2) = ceil(ceil(kk·s)/2).
+    lo[2] = int(-floorDiv(-sc.ceilTimes(kk0), 2));
+    hi[2] = int(-floorDiv(-sc.ceilTimes(kk1 + 1), 2)) - 1;
     return CoordBBox(lo, hi);
 }
 
@@ -825,24 +877,25 @@ struct BccPlan {
 };
 
 template <typename TreeT>
-BccPlan planResampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOptions& options, const Kernel& kernel)
+BccPlan planResampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOptions& options, const Kernel& kernel,
+    double scale)
 {
     BccPlan plan;
     const CoordBBox active = input.evalActiveVoxelBoundingBox();
     if (active.empty()) return plan;
     std::vector<CoordBBox> regions;
     activeRegions(input.tree(), regions);
-    const BccBox box = bccBoxForCartesianBox(active);
+    const BccBox box = bccBoxForCartesianBox(active, scale);
     plan.clip = {box.primary, box.secondary};
     std::uint64_t trees = 0;
     for (int l = 0; l < 2; ++l) {
         if (options.clipToBox && plan.clip[size_t(l)].empty()) continue;
-        plan.origins[size_t(l)] = candidateLeaves(regions, kernel.supportRadius(), kSqrt2, l ? 0.5 : 0.0,
+        plan.origins[size_t(l)] = candidateLeaves(regions, kernel.supportRadius(), scale, l ? 0.5 : 0.0,
             0.0, options.clipToBox ? &plan.clip[size_t(l)] : nullptr);
         // Both trees are held at the end (with one lattice's tables and pointers, counted twice).
         trees = saturatingAdd(trees, outputTreeBytes<TreeT>(plan.origins[size_t(l)], 1));
     }
-    plan.peakBytes = saturatingAdd(trees, workerBytes<typename TreeT::ValueType>(1.0 / kSqrt2, kernel.supportRadius()));
+    plan.peakBytes = saturatingAdd(trees, workerBytes<typename TreeT::ValueType>(1.0 / scale, kernel.supportRadius()));
     return plan;
 }
 
@@ -851,7 +904,8 @@ BccPlan planResampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOptio
 template <typename TreeT>
 std::uint64_t estimateResampleToBccBytes(const openvdb::Grid<TreeT>& input, const ResampleOptions& options)
 {
-    return planResampleToBcc(input, options, checkedKernel(options)).peakBytes;
+    const double h = axisAlignedVoxelSize(input.transform(), "Cartesian input");
+    return planResampleToBcc(input, options, checkedKernel(options), bccScale(options, h)).peakBytes;
 }
 
 template <typename TreeT>
@@ -861,13 +915,14 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
     using LeafT = typename TreeT::LeafNodeType;
     const Kernel kernel = checkedKernel(options);
     const double h = axisAlignedVoxelSize(input.transform(), "Cartesian input");
-    const BccPlan plan = planResampleToBcc(input, options, kernel);
+    const double scale = bccScale(options, h);
+    const BccPlan plan = planResampleToBcc(input, options, kernel, scale);
     checkAllocation(plan.peakBytes,
         "resampling " + gridText(input.getName(), input.evalActiveVoxelBoundingBox(), "voxels") +
             " to BCC");
     const TreeT& in = input.tree();
 
-    BccGrid<TreeT> out(kSqrt2 * h, input.transform().indexToWorld(Vec3d(0.0)), in.background());
+    BccGrid<TreeT> out(scale * h, input.transform().indexToWorld(Vec3d(0.0)), in.background());
     if (!input.getName().empty()) out.setName(input.getName());
 
     Progress progress(options.interrupter, "resampling to BCC");
@@ -886,7 +941,7 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
         std::array<AxisTable, 3> tables;
         for (int a = 0; a < 3; ++a) {
             const auto span = leafSpan(origins, a);
-            tables[a] = makeAxisTable(span.first, span.second, kSqrt2, outOffset, 0.0, kernel);
+            tables[a] = makeAxisTable(span.first, span.second, scale, outOffset, 0.0, kernel);
         }
         const std::array<const AxisTable*, 3> t{&tables[0], &tables[1], &tables[2]};
         progress.beginStage(li ? 0.5 : 0.05, li ? 0.95 : 0.5, origins.size());
@@ -922,13 +977,14 @@ struct CartesianPlan {
 };
 
 template <typename TreeT>
-CartesianPlan planResampleToCartesian(const BccGrid<TreeT>& input, const ResampleOptions& options, const Kernel& kernel)
+CartesianPlan planResampleToCartesian(const BccGrid<TreeT>& input, const ResampleOptions& options, const Kernel& kernel,
+    double scale)
 {
     CartesianPlan plan;
     const BccBox in{input.activeIndexBBox(Lattice::Primary), input.activeIndexBBox(Lattice::Secondary)};
     if (in.primary.empty() && in.secondary.empty()) return plan;
-    plan.clip = options.cartesianBox.empty() ? cartesianBoxForBccBox(in) : options.cartesianBox;
-    // Positions in primary index units are u = j/√2 (primary) and u = j/√2 − ½ (secondary).
+    plan.clip = options.cartesianBox.empty() ? cartesianBoxForBccBox(in, scale) : options.cartesianBox;
+    // Positions in primary index units are u = j/s (primary) and u = j/s − ½ (secondary).
     // Linear and nearest read within one spacing of the point.
     const double R = kernel.filter == ResampleFilter::Kaiser ? kernel.radius : 1.0;
     for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
@@ -936,13 +992,13 @@ CartesianPlan planResampleToCartesian(const BccGrid<TreeT>& input, const Resampl
         activeRegions(input.grid(l).tree(), regions);
         const double inOffset = l == Lattice::Primary ? 0.0 : 0.5;
         std::vector<Coord> o = candidateLeaves(
-            regions, R, 1.0 / kSqrt2, 0.0, inOffset, options.clipToBox ? &plan.clip : nullptr);
+            regions, R, 1.0 / scale, 0.0, inOffset, options.clipToBox ? &plan.clip : nullptr);
         plan.origins.insert(plan.origins.end(), o.begin(), o.end());
     }
     std::sort(plan.origins.begin(), plan.origins.end());
     plan.origins.erase(std::unique(plan.origins.begin(), plan.origins.end()), plan.origins.end());
     plan.peakBytes = saturatingAdd(outputTreeBytes<TreeT>(plan.origins, 2),
-        workerBytes<typename TreeT::ValueType>(kSqrt2, R));
+        workerBytes<typename TreeT::ValueType>(scale, R));
     return plan;
 }
 
@@ -951,7 +1007,8 @@ CartesianPlan planResampleToCartesian(const BccGrid<TreeT>& input, const Resampl
 template <typename TreeT>
 std::uint64_t estimateResampleToCartesianBytes(const BccGrid<TreeT>& input, const ResampleOptions& options)
 {
-    return planResampleToCartesian(input, options, checkedKernel(options)).peakBytes;
+    const double T = axisAlignedVoxelSize(input.primary().transform(), "BCC primary");
+    return planResampleToCartesian(input, options, checkedKernel(options), cartesianScale(options, T)).peakBytes;
 }
 
 template <typename TreeT>
@@ -963,12 +1020,13 @@ typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
     using LeafT = typename TreeT::LeafNodeType;
     const Kernel kernel = checkedKernel(options);
     const double T = axisAlignedVoxelSize(input.primary().transform(), "BCC primary");
-    const CartesianPlan plan = planResampleToCartesian(input, options, kernel);
+    const double scale = cartesianScale(options, T);
+    const CartesianPlan plan = planResampleToCartesian(input, options, kernel, scale);
     checkAllocation(plan.peakBytes,
         "resampling " +
             gridText(input.name(), input.activeIndexBBox(Lattice::Primary), "primary samples") +
             " to Cartesian");
-    const double h = T / kSqrt2;
+    const double h = T / scale;
     const TreeT& inP = input.primary().tree();
     const TreeT& inS = input.secondary().tree();
 
@@ -993,8 +1051,8 @@ typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
     if (kernel.filter == ResampleFilter::Kaiser) {
         for (int a = 0; a < 3; ++a) {
             const auto span = leafSpan(origins, a);
-            tablesP[a] = makeAxisTable(span.first, span.second, 1.0 / kSqrt2, 0.0, 0.0, kernel);
-            tablesS[a] = makeAxisTable(span.first, span.second, 1.0 / kSqrt2, 0.0, 0.5, kernel);
+            tablesP[a] = makeAxisTable(span.first, span.second, 1.0 / scale, 0.0, 0.0, kernel);
+            tablesS[a] = makeAxisTable(span.first, span.second, 1.0 / scale, 0.0, 0.5, kernel);
         }
     }
     const std::array<const AxisTable*, 3> tP{&tablesP[0], &tablesP[1], &tablesP[2]};
@@ -1012,7 +1070,7 @@ typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
                 accumulateSeparable(accP, tP, origins[i], 0.5, accum, scratch);
                 accumulateSeparable(accS, tS, origins[i], 0.5, accum, scratch);
             } else {
-                accumulateBccPointwise(accP, accS, kernel.filter, origins[i], accum);
+                accumulateBccPointwise(accP, accS, kernel.filter, scale, origins[i], accum);
             }
             leaves[i].reset(makeLeaf<LeafT>(origins[i], accum, clip, rounding, inP.background()));
         }

@@ -143,7 +143,8 @@ public:
     static std::array<Sample, 6> axisNeighbours(const Sample& s);
 
     /// @brief A copy is deep, as openvdb::Grid's copy constructor: both trees, transforms and
-    /// metadata are copied, so changing the copy never changes the original. Moves are cheap.
+    /// metadata are copied, so changing the copy never changes the original. Moves are cheap; a
+    /// moved-from volume holds no grids and may only be assigned to or destroyed.
     BccGrid(const BccGrid& other);
     BccGrid& operator=(const BccGrid& other);
     BccGrid(BccGrid&&) noexcept = default;

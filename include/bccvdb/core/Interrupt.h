@@ -2,8 +2,9 @@
 // (openvdb::util::NullInterrupter: start, wasInterrupted(percent), end), so that a host
 // application that already drives OpenVDB's tools drives bccvdb's the same way.
 //
-// Every long call of bccvdb (extraction, sweeps, resampling, reading raw volumes, writing meshes
-// and .vdb files) takes an optional Interrupter*. It calls start(name) once, wasInterrupted(p)
+// The long calls of bccvdb (extraction, Marching Cubes, sweeps, resampling, writing meshes and
+// .vdb files) take an optional Interrupter*. (Reading files does not yet: OpenVDB's own reader
+// cannot be interrupted inside a grid.) It calls start(name) once, wasInterrupted(p)
 // now and then with p rising from 0 to 100, and end() once, on success and on failure alike.
 // When wasInterrupted returns true the call throws InterruptedError: it returns nothing, frees
 // what it allocated and leaves no output file behind.

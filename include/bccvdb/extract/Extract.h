@@ -58,7 +58,8 @@ struct ExtractionOptions {
     Boundary boundary = Boundary::Active;
     /// Worker threads; 0 uses TBB's default. The output is identical for every count.
     int threads = 0;
-    /// Also count ExtractionStats::cellsVisited (a little extra work in the count pass).
+    /// Also count ExtractionStats::cellsVisited (a little extra work in the count pass); without
+    /// it cellsVisited is 0.
     bool countVisitedCells = false;
     /// Progress and cancellation (Interrupt.h); null for none. Called from the worker threads.
     Interrupter* interrupter = nullptr;
@@ -84,7 +85,8 @@ struct ExtractionResult {
 ///        (checkAllocation in MemoryBudget.h) before it is allocated, with those counts in the
 ///        message.
 /// @throw InterruptedError when options.interrupter asks to stop (nothing is returned, nothing
-///        is leaked). Progress: the scan to 10%, the count pass to 55%, the generate pass to 100%.
+///        is leaked). Progress: the scan to 10%, the count pass to 50% (55% with the rare recount),
+///        the generate pass to 100%.
 /// @note Thread-safe: concurrent calls may share the same const grid.
 ///
 /// @code

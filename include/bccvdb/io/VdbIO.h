@@ -4,6 +4,7 @@
 #pragma once
 
 #include <bccvdb/core/BccGrid.h>
+#include <bccvdb/core/Interrupt.h>
 
 #include <openvdb/openvdb.h>
 
@@ -69,16 +70,20 @@ void writeVdb(const std::string& path, const std::vector<BccFloatGrid>& bcc,
     const std::vector<std::string>& inputs = {});
 
 /// @brief What writeVdb() writes: BCC volumes of either precision, Cartesian grids of any type
-/// (written as they are) and file metadata.
+/// (written as they are) and file metadata. The volumes are the caller's (not copied: they must
+/// live until writeVdb returns).
 struct VdbOutput {
-    std::vector<BccFloatGrid> bcc;
-    std::vector<BccDoubleGrid> bccDouble;
+    std::vector<const BccFloatGrid*> bcc;
+    std::vector<const BccDoubleGrid*> bccDouble;
     openvdb::GridCPtrVec cartesian;
     openvdb::MetaMap metadata;
 };
 
 /// @brief Write @a out to a .vdb file, atomically, with the checks and tags described above.
-void writeVdb(const std::string& path, const VdbOutput& out, const std::vector<std::string>& inputs = {});
+/// @param interrupter  asked before and after OpenVDB writes the archive (Interrupt.h), or null;
+///                     interrupted, the target is left as it was (InterruptedError)
+void writeVdb(const std::string& path, const VdbOutput& out, const std::vector<std::string>& inputs = {},
+    Interrupter* interrupter = nullptr);
 
 /// @brief A double-precision BCC volume as float: values, transforms, names and metadata.
 BccFloatGrid toFloatBcc(const BccDoubleGrid& volume);

@@ -58,8 +58,20 @@ enum class IntegerValues : std::uint8_t {
     No,     ///< never round
 };
 
+/// The paper's ratio of the BCC spacing to the Cartesian one, T = √2·h: the BCC lattice with
+/// 29% fewer samples that holds the same band-limited signal (Section 2).
+constexpr double kOptimalBccScale = 1.41421356237309504880;
+
 struct ResampleOptions {
     ResampleFilter filter = ResampleFilter::Kaiser;
+    /// @brief The BCC spacing over the Cartesian one, T = scale·h, in [1/8, 8]: √2 (the default,
+    /// the paper's optimal density) or e.g. 1 (primary samples where the Cartesian ones are, and
+    /// secondary ones at the cube centres: twice the samples). resampleToCartesian makes
+    /// h = T/scale.
+    double scale = kOptimalBccScale;
+    /// @brief The output's spacing in world units (T for resampleToBcc, h for
+    /// resampleToCartesian); when positive it sets the scale (T/h) instead of @c scale.
+    double spacing = 0.0;
     /// @brief Kaiser window radius τ, in units of the input's sample spacing: the kernel is
     /// non-zero for |d| < τ on each axis.
     ///
@@ -106,7 +118,9 @@ struct ResampleOptions {
 /// and the number of interleaved planes (even planes primary, odd planes secondary).
 /// 40³ → 28×28×56, 64³ → 45×45×90, 120×120×34 → 84×84×48, 256×256×161 → 181×181×227.
 /// Computed in exact integer arithmetic.
-openvdb::Coord bccDimensions(const openvdb::Coord& cartesianDim);
+/// With @a scale s = T/h other than √2: `(floor(X/s), floor(Y/s), floor(2Z/s))` (64³ at s = 1:
+/// 64×64×128).
+openvdb::Coord bccDimensions(const openvdb::Coord& cartesianDim, double scale = kOptimalBccScale);
 
 /// @brief The BCC index boxes that resampleToBcc fills for a Cartesian index box [a, b]
 /// (spacing h, T = √2·h, primary (0,0,0) at Cartesian voxel (0,0,0)).
@@ -117,19 +131,23 @@ openvdb::Coord bccDimensions(const openvdb::Coord& cartesianDim);
 /// lattices, and planes `kk = ceil(a_z·√2) … floor((b_z+1)·√2) − 1`, where plane kk is primary
 /// k = kk/2 for even kk and secondary k = (kk−1)/2 for odd kk. For a = 0 these are the counts
 /// of bccDimensions.
-BccBox bccBoxForCartesianBox(const openvdb::CoordBBox& cartesianBox);
+/// With @a scale s = T/h, √2 replaced by s (x, y: `ceil(a/s) … floor((b+1)/s) − 1`; planes
+/// `ceil(2a_z/s) … floor(2(b_z+1)/s) − 1`), in exact arithmetic for √2 and with a 1e-9 tolerance
+/// for integer results otherwise.
+BccBox bccBoxForCartesianBox(const openvdb::CoordBBox& cartesianBox, double scale = kOptimalBccScale);
 
 /// @brief The Cartesian index box that resampleToCartesian fills for BCC index boxes, the
 /// inverse of bccBoxForCartesianBox up to its ambiguity: the smallest box that maps back onto
 /// the samples' rows and planes (x: `ceil(a·√2) … ceil((b+1)·√2) − 1` for sample indices a…b
-/// of either lattice; z likewise from the planes with 1/√2). 28×28×56 → 40³.
-openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box);
+/// of either lattice; z likewise from the planes with 1/√2). 28×28×56 → 40³. With @a scale s,
+/// √2 replaced by s as in bccBoxForCartesianBox.
+openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box, double scale = kOptimalBccScale);
 
 // ---------------------------------------------------------------------------------------------
 // Resampling
 
-/// @brief Resample a Cartesian grid onto the BCC lattice with T = √2·h whose primary sample
-/// (0,0,0) lies at the world position of voxel (0,0,0).
+/// @brief Resample a Cartesian grid onto the BCC lattice with T = √2·h (or options.scale·h, or
+/// options.spacing) whose primary sample (0,0,0) lies at the world position of voxel (0,0,0).
 ///
 /// Active output samples: those whose kernel support (|d| < τ on every axis for Kaiser,
 /// |d| < 1 for linear, the nearest voxel for nearest) contains at least one active input
@@ -154,8 +172,8 @@ template <typename TreeT>
 BccGrid<TreeT> resampleToBcc(
     const openvdb::Grid<TreeT>& input, const ResampleOptions& options = {});
 
-/// @brief Resample a BCC volume onto the Cartesian grid with h = T/√2 whose voxel (0,0,0) lies
-/// at primary sample (0,0,0).
+/// @brief Resample a BCC volume onto the Cartesian grid with h = T/√2 (or T/options.scale, or
+/// options.spacing) whose voxel (0,0,0) lies at primary sample (0,0,0).
 ///
 /// Active output voxels: those whose reconstruction reads at least one active BCC sample
 /// (Kaiser: |d| < τ·T per axis on either lattice; linear: a vertex of the containing
