@@ -168,6 +168,13 @@ void resampleVolumeToBcc(ToolVolume& v, ResampleOptions options)
         v.bcc->setName(v.name);
     }
     v.bccSource = std::string(resampleFilterName(options.filter)) + " resampling";
+    // Say the density when it is not the paper's T = √2·h.
+    const double scale = v.bcc->spacing() / v.cartesian->voxelSize().x();
+    if (std::abs(scale - kOptimalBccScale) > 1e-9) {
+        std::ostringstream os;
+        os << " at T = " << scale << "·h";
+        v.bccSource += os.str();
+    }
 }
 
 void resampleVolumeToCartesian(ToolVolume& v, ResampleOptions options)
@@ -296,6 +303,37 @@ std::string alternatives(const std::vector<std::string>& names)
     return out;
 }
 
+
+std::vector<OptionSpec> spacingSpecs(bool toBcc)
+{
+    auto scaleCheck = [](const std::string& text) {
+        char* end = nullptr;
+        const double s = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !(s >= 0.125 && s <= 8.0)) {
+            throw UsageError("must be a number in [0.125, 8], got '" + text + "'");
+        }
+    };
+    auto spacingCheck = [](const std::string& text) {
+        char* end = nullptr;
+        const double s = std::strtod(text.c_str(), &end);
+        if (end == text.c_str() || *end != '\0' || !(s > 0.0) || !std::isfinite(s)) {
+            throw UsageError("must be a positive length, got '" + text + "'");
+        }
+    };
+    return {checkedOption("scale", toBcc ? "T = scale·h: 1.41421356 (√2, the paper's density), 1 (as dense as the grid) (√2)"
+                                         : "h = T/scale (√2)",
+                scaleCheck),
+        checkedOption("spacing", toBcc ? "the BCC spacing T in world units, instead of scale="
+                                       : "the voxel size h in world units, instead of scale=",
+            spacingCheck)};
+}
+
+void spacingOptions(const Action& a, ResampleOptions& options)
+{
+    if (a.has("scale") && a.has("spacing")) throw UsageError("-" + a.name + ": give scale= or spacing=, not both");
+    if (a.has("scale")) options.scale = a.getDouble("scale", options.scale);
+    if (a.has("spacing")) options.spacing = a.getDouble("spacing", 0.0);
+}
 
 OptionSpec filterSpec(const std::string& help)
 {

@@ -99,6 +99,9 @@ std::vector<BoundaryConvention> conventionsOption(const Action& action); ///< bo
 
 /// Option declarations with the library's names as their choices.
 OptionSpec filterSpec(const std::string& help);
+/// scale= and spacing= of -tobcc (T = scale·h) or -tocart (h = T/scale), and the options they set.
+std::vector<OptionSpec> spacingSpecs(bool toBcc);
+void spacingOptions(const Action& action, ResampleOptions& options);
 std::vector<std::string> methodNames();
 std::vector<std::string> filterNames();
 std::vector<std::string> boundaryNames();

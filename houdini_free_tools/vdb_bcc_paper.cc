@@ -25,6 +25,26 @@ double radialRamp(const openvdb::Vec3d& p)
     return std::round(255.0 * std::max(0.0, 1.0 - p.length()));
 }
 
+/// The resampled volume @a v again at T = h, as dense as its Cartesian grid (2× the samples of
+/// the Cartesian grid, against 0.71× at the paper's T = √2·h): the density the paper's own
+/// Neghip counts came from (README, The paper's experiment). Named NAME@T=h.
+ExperimentVolume denseExperiment(const ToolVolume& v, const ExperimentVolume& optimal, Interrupter* interrupter)
+{
+    ResampleOptions opt;
+    opt.filter = ResampleFilter::Kaiser;
+    opt.scale = 1.0;
+    opt.integerValues = v.integerValued ? IntegerValues::Yes : IntegerValues::Detect;
+    opt.interrupter = interrupter;
+    ExperimentVolume e; // not a copy of @a optimal: its BCC volume would be copied for nothing
+    e.name = v.name + "@T=h";
+    e.cartesian = optimal.cartesian;
+    e.cartesianDims = optimal.cartesianDims;
+    e.bcc = resampleToBcc(*v.cartesian, opt);
+    e.bccDims = bccDimsText(e.bcc);
+    e.bccSource = "kaiser resampling at T = h";
+    return e;
+}
+
 void actionPaper(const Action& a, ToolState& state)
 {
     const auto t0 = std::chrono::steady_clock::now();
@@ -95,9 +115,11 @@ void actionPaper(const Action& a, ToolState& state)
     std::sort(local.volumes.begin() + std::ptrdiff_t(generated), local.volumes.end(),
         [](const ToolVolume& x, const ToolVolume& y) { return x.name < y.name; });
     std::vector<ExperimentVolume> vols;
-    for (ToolVolume& v : local.volumes) {
+    for (size_t i = 0; i < local.volumes.size(); ++i) {
+        ToolVolume& v = local.volumes[i];
         const ProgressLabel label(state, v.name);
         vols.push_back(toExperiment(v, ResampleFilter::Kaiser, state.interrupter));
+        if (i >= generated) vols.push_back(denseExperiment(v, vols.back(), state.interrupter));
     }
     std::vector<VolumeSweep> all;
     const auto convs = conventionsOption(a);

@@ -18,16 +18,22 @@ void actionToBcc(const Action& a, ToolState& state)
     const auto t0 = std::chrono::steady_clock::now();
     ResampleOptions opt;
     opt.filter = filterOption(a);
+    spacingOptions(a, opt);
     opt.interrupter = state.interrupter;
     resampleVolumeToBcc(v, opt);
     std::cout << "tobcc " << v.name << ": " << dimsText(v.cartesian->evalActiveVoxelBoundingBox())
-              << " -> " << bccDimsText(*v.bcc) << " (" << v.bccSource << ", " << std::fixed
+              << " -> " << bccDimsText(*v.bcc) << " (T = " << v.bcc->spacing() << ", " << v.bccSource << ", "
+              << std::fixed
               << std::setprecision(2) << seconds(t0) << " s)\n";
 }
 
 const ActionRegistration registration{50,
-    {"tobcc", "resample the current Cartesian grid to BCC (T = √2·h)",
-        {filterSpec("reconstruction filter")}, false},
+    {"tobcc", "resample the current Cartesian grid to BCC (T = √2·h, or scale=, spacing=)",
+        [] {
+            std::vector<OptionSpec> o = {filterSpec("reconstruction filter")};
+            for (OptionSpec& s : spacingSpecs(true)) o.push_back(std::move(s));
+            return o;
+        }(), false},
     actionToBcc};
 
 } // namespace

@@ -18,16 +18,22 @@ void actionToCart(const Action& a, ToolState& state)
     const auto t0 = std::chrono::steady_clock::now();
     ResampleOptions opt;
     opt.filter = filterOption(a);
+    spacingOptions(a, opt);
     opt.interrupter = state.interrupter;
     resampleVolumeToCartesian(v, opt);
     std::cout << "tocart " << v.name << ": " << bccDimsText(*v.bcc) << " -> "
-              << dimsText(v.cartesian->evalActiveVoxelBoundingBox()) << " (" << std::fixed
+              << dimsText(v.cartesian->evalActiveVoxelBoundingBox()) << " (h = " << v.cartesian->voxelSize().x() << ", "
+              << std::fixed
               << std::setprecision(2) << seconds(t0) << " s)\n";
 }
 
 const ActionRegistration registration{60,
-    {"tocart", "resample the current BCC volume to a Cartesian grid (h = T/√2)",
-        {filterSpec("reconstruction filter")}, false},
+    {"tocart", "resample the current BCC volume to a Cartesian grid (h = T/√2, or scale=, spacing=)",
+        [] {
+            std::vector<OptionSpec> o = {filterSpec("reconstruction filter")};
+            for (OptionSpec& s : spacingSpecs(false)) o.push_back(std::move(s));
+            return o;
+        }(), false},
     actionToCart};
 
 } // namespace

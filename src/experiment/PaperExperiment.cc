@@ -105,8 +105,10 @@ VolumeSweep sweepVolume(const ExperimentVolume& volume, BoundaryConvention conve
     return out;
 }
 
-PaperFigures paperFigures(const std::string& volume, Method method)
+PaperFigures paperFigures(const std::string& volumeName, Method method)
 {
+    // NAME@... is NAME at another density (e.g. neghip@T=h): the same dataset of the paper.
+    const std::string volume = volumeName.substr(0, volumeName.find('@'));
     // Tables 2, 3 and 4 of the paper, for the datasets we also have (M-Lobb and Neghip).
     struct Row {
         const char* volume;

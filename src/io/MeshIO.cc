@@ -646,6 +646,9 @@ private:
     /// One face per item from list property @a list; other properties are read past.
     void readFaces(const PlyElement& e, int list)
     {
+        // An element without properties takes no bytes, however many items it claims: do not
+        // loop over a count that the file never had to back (an unoptimised build would hang).
+        if (e.props.empty()) return;
         const std::string what = "element " + e.name;
         for (std::uint64_t item = 0; item < e.count; ++item) {
             for (size_t i = 0; i < e.props.size(); ++i) {
@@ -664,6 +667,9 @@ private:
     /// Reads past every item of an element the mesh does not use.
     void skipElement(const PlyElement& e)
     {
+        // An element without properties takes no bytes, however many items it claims: do not
+        // loop over a count that the file never had to back (an unoptimised build would hang).
+        if (e.props.empty()) return;
         const std::string what = "element " + e.name;
         for (std::uint64_t item = 0; item < e.count; ++item) {
             for (size_t i = 0; i < e.props.size(); ++i) {

@@ -73,6 +73,7 @@ MethodSummary summarise(const SweepCounts& method, const SweepCounts& mc);
 struct PaperFigures {
     double trianglesPerCell = -1, meanTriangles = -1, ratioMean = -1, ratioStd = -1;
 };
+/// @param volume  the dataset's name; NAME@SUFFIX (another density of NAME) gives NAME's figures
 PaperFigures paperFigures(const std::string& volume, Method method);
 
 /// @brief Write the sweep of one volume: CSV of every isovalue, Markdown tables beside the
