@@ -323,8 +323,8 @@ void printErrors(const Action& a, ToolState& state, ToolVolume& v, double iso, c
         }
         table.print();
         std::printf("(face: flat-shaded face normals; vtx: area-weighted normals of the mesh itself; grad: "
-                    "gradient normals\n from central differences on the volume the mesh came from, each "
-                    "lattice for BCC; min ang: smallest triangle angle)\n");
+                    "gradient normals\n of the volume the mesh came from: central differences on "
+                    "the grid, the 8 nearest neighbours on BCC;\n min ang: smallest triangle angle)\n");
         if (excluded) {
             std::printf("(%llu points within two samples of the edge of the function's domain, where "
                         "caps close the sampled surface, are not measured)\n", (unsigned long long)excluded);

@@ -4,6 +4,7 @@
 // input: only output leaves within a kernel radius of active input are visited.
 #include <bccvdb/resample/Resample.h>
 
+#include <bccvdb/core/DelaunayTetrahedron.h>
 #include <bccvdb/core/MemoryBudget.h>
 #include <bccvdb/core/Synthetic.h> // signedFloodFill of a BCC volume
 #include <bccvdb/core/TreeMemory.h>
@@ -406,39 +407,17 @@ void accumulateBccPointwise(AccessorT& primary, AccessorT& secondary, ResampleFi
                         primaryNearer ? primary.isValueOn(np) : secondary.isValueOn(ns);
                     continue;
                 }
-                // Tetrahedron: in the primary cube c + [0,1)³ with centre s = secondary c, take
-                // g = x − c − ½; a is the axis of largest |g| (the pyramid on the face
-                // g_a = ±½ with apex s), b the next (the edge of that face); the tetrahedron is
-                // {s, s + σ_a e_a, P0, P0 + e_c} with P0 the face corner on the b side at
-                // g_c = −½. Barycentric weights: see docs/cell-geometry.md's tetrahedra;
-                // derived by solving g = λ1 σ_a e_a + λ2 (P0 − s) + λ3 (P0 + e_c − s).
-                const Coord c = ns;
-                const Vec3d g = x - c.asVec3d() - Vec3d(0.5);
-                const Vec3d ag(std::abs(g.x()), std::abs(g.y()), std::abs(g.z()));
-                int a = 0;
-                if (ag[1] > ag[a]) a = 1;
-                if (ag[2] > ag[a]) a = 2;
-                int b = (a + 1) % 3, cc = (a + 2) % 3;
-                if (ag[cc] > ag[b]) std::swap(b, cc);
-                const int sa = g[a] >= 0.0 ? 1 : 0, sb = g[b] >= 0.0 ? 1 : 0;
-                const double l0 = 1.0 - ag[a] - ag[b];
-                const double l1 = ag[a] - ag[b];
-                const double l2 = ag[b] - g[cc];
-                const double l3 = ag[b] + g[cc];
-                Coord s1 = c;
-                s1[a] += sa ? 1 : -1;
-                Coord p0 = c;
-                p0[a] += sa;
-                p0[b] += sb;
-                Coord p1 = p0;
-                p1[cc] += 1;
-                out.sum[size_t(offset)] =
-                    l0 * double(secondary.getValue(c)) + l1 * double(secondary.getValue(s1)) +
-                    l2 * double(primary.getValue(p0)) + l3 * double(primary.getValue(p1));
-                out.active[size_t(offset)] = (secondary.isValueOn(c) || secondary.isValueOn(s1) ||
-                                                 primary.isValueOn(p0) || primary.isValueOn(p1))
-                                                 ? 1
-                                                 : 0;
+                // The Delaunay tetrahedron holding x, and x's barycentric weights in it.
+                const DelaunayTetrahedron t = containingTetrahedron(x);
+                double v = 0.0;
+                bool on = false;
+                for (int n = 0; n < 4; ++n) {
+                    AccessorT& acc = t.vertices[size_t(n)].lattice == Lattice::Primary ? primary : secondary;
+                    v += t.weights[size_t(n)] * double(acc.getValue(t.vertices[size_t(n)].ijk));
+                    on = on || acc.isValueOn(t.vertices[size_t(n)].ijk);
+                }
+                out.sum[size_t(offset)] = v;
+                out.active[size_t(offset)] = on ? 1 : 0;
             }
         }
     }

@@ -106,9 +106,13 @@ std::vector<openvdb::Vec3s> meshVertexNormals(const PolygonMesh& mesh);
 /// the grid's transform. Values are read as the tree holds them (inactive ones included).
 openvdb::Vec3d gridGradient(const openvdb::FloatGrid& grid, const openvdb::Vec3d& world);
 
-/// @brief ∇f of a BCC volume at a world position: the gradient of each cubic lattice (primary
-/// and secondary, spacing T) by central differences trilinearly interpolated as in
-/// gridGradient(), and the mean of the two. Exact for linear fields.
+/// @brief ∇f of a BCC volume at a world position, from the BCC neighbourhood itself: at each
+/// sample, the least-squares gradient of its 8 nearest neighbours on the other lattice
+/// (√3/2·T away; per axis g = Σ σᵢ fᵢ / (4T) with σᵢ = ±1 the neighbour's side), interpolated
+/// linearly on the Delaunay tetrahedron containing the position (containingTetrahedron), so at
+/// a mesh point on a lattice edge it blends the edge's two samples. Its stencil spans T, against
+/// 2T for central differences on either cubic sub-lattice alone (and 2h = 1.41 T for a Cartesian
+/// grid at the paper's density). Exact for linear fields.
 openvdb::Vec3d bccGradient(const BccFloatGrid& grid, const openvdb::Vec3d& world);
 
 /// @brief Gradient normals at every point of @a mesh (unit, towards larger values: the outward
