@@ -3,6 +3,11 @@
 // normals and the true ones, and gradient normals computed from the volume (central differences
 // on a Cartesian grid, or on each of the two cubic lattices of a BCC volume), the paper's remedy
 // (Section 9) for the faceted look of BCC isosurfaces.
+//
+// Distances are in world units unless divided by a caller's @a unit; angles in degrees. The
+// error measures run in parallel (TBB) and only read the mesh, the grid or the reference, so
+// concurrent calls on the same const inputs are fine; they call an AnalyticSurface's functions
+// from several threads at once.
 #pragma once
 
 #include <bccvdb/core/BccGrid.h>
@@ -22,13 +27,15 @@ namespace bccvdb {
 // Analytic surfaces
 
 /// @brief A surface known analytically: the isosurface {p : f(p) = isovalue} of a function of
-/// world position, with its gradient. Every function takes and returns world units.
+/// world position, with its gradient. Every function takes and returns world units, and must be
+/// thread-safe (the error measures call them from TBB worker threads; those made below are
+/// pure).
 struct AnalyticSurface {
     std::string name;                                      ///< for reports, e.g. "sphere r=20"
     std::function<double(const openvdb::Vec3d&)> value;   ///< f
     /// ∇f; when empty, central differences of f with step @c gradientStep are used.
     std::function<openvdb::Vec3d(const openvdb::Vec3d&)> gradient;
-    double isovalue = 0.0;
+    double isovalue = 0.0; ///< in f's value units
     /// Exact unsigned distance to the surface, when known in closed form (plane, sphere); when
     /// empty, distanceToSurface() projects along the gradient.
     std::function<double(const openvdb::Vec3d&)> distance;
@@ -42,20 +49,23 @@ struct AnalyticSurface {
 };
 
 /// @brief The plane {p : n·p = offset}, f(p) = n̂·p − offset/|n| (a signed distance, so the
-/// surface normal is n̂ and the distance is exact).
-/// @throw openvdb::ValueError for a zero normal
+/// surface normal is n̂ and the distance is exact). World units; isovalue 0, no domain bound.
+/// @throw openvdb::ValueError for a zero or non-finite normal
 AnalyticSurface planeSurface(const openvdb::Vec3d& normal, double offset);
 
 /// @brief The sphere of @a radius around @a centre (world units), f(p) = |p − c| − r, negative
-/// inside, as a level set.
-/// @throw openvdb::ValueError if radius ≤ 0
+/// inside, as a level set, with exact distance. Isovalue 0, no domain bound.
+/// @throw openvdb::ValueError if radius ≤ 0 or is not finite
 AnalyticSurface sphereSurface(const openvdb::Vec3d& centre, double radius);
 
 /// @brief An isosurface of the Marschner–Lobb function (Synthetic.h, values in [0, 1]) with
-/// its analytic gradient. For the 8-bit volumes (round(255·ρ)), pass isovalue / 255.
+/// its analytic gradient. For the 8-bit volumes (round(255·ρ)), pass isovalue / 255. Its domain
+/// is [−1, 1]³ and its projection step at most 0.05 (world units); distances are found by
+/// distanceToSurface()'s projection. Never throws.
 AnalyticSurface marschnerLobbSurface(double isovalue, double fM = 6.0, double alpha = 0.25);
 
-/// ∇f at @a p (analytic, or central differences when the surface gives none).
+/// ∇f at @a p, in value units per world unit (analytic, or central differences with step
+/// @c gradientStep when the surface gives none).
 openvdb::Vec3d surfaceGradient(const AnalyticSurface& surface, const openvdb::Vec3d& p);
 
 /// @brief The unit normal of the surface at (or near) @a p, pointing towards larger values of f
@@ -75,9 +85,9 @@ double distanceToSurface(const AnalyticSurface& surface, const openvdb::Vec3d& p
 // ---------------------------------------------------------------------------------------------
 // Statistics
 
-/// @brief Summary of a list of non-negative errors (distances or angles).
+/// @brief Summary of a list of non-negative errors (distances or angles), in their own units.
 struct ErrorStats {
-    std::uint64_t count = 0;
+    std::uint64_t count = 0; ///< finite entries, the ones the figures below summarise
     double mean = 0.0;
     double rms = 0.0;
     double max = 0.0;
@@ -87,7 +97,8 @@ struct ErrorStats {
 };
 
 /// @brief count, mean, rms, max and 95th percentile of @a values (infinite ones counted as
-/// failed, NaN ones as excluded).
+/// failed, NaN ones as excluded); the figures are 0 when no value is finite. Serial; takes a
+/// copy.
 ErrorStats errorStats(std::vector<double> values);
 
 // ---------------------------------------------------------------------------------------------
@@ -98,12 +109,17 @@ ErrorStats errorStats(std::vector<double> values);
 openvdb::Vec3d triangleNormal(const openvdb::Vec3d& a, const openvdb::Vec3d& b, const openvdb::Vec3d& c);
 
 /// @brief Per-point normals of the mesh itself: the area-weighted sum of the normals of the
-/// faces around each point (quads split along 0–2), unit length, towards larger values.
+/// faces around each point (quads split along 0–2), unit length, towards larger values; zero
+/// for a point no face uses. Serial.
+/// @throw std::out_of_range if a face refers to a missing point
 std::vector<openvdb::Vec3s> meshVertexNormals(const PolygonMesh& mesh);
 
 /// @brief ∇f of a Cartesian grid at a world position: central differences (f(i+1) − f(i−1))/2
 /// at the 8 voxels around the position, trilinearly interpolated, mapped to world units through
 /// the grid's transform. Values are read as the tree holds them (inactive ones included).
+/// @return value units per world unit. Thread-safe on a const grid: each call makes its own
+///         accessor (for every point of a mesh, gradientNormals() shares one per task and runs
+///         in parallel).
 openvdb::Vec3d gridGradient(const openvdb::FloatGrid& grid, const openvdb::Vec3d& world);
 
 /// @brief ∇f of a BCC volume at a world position, from the BCC neighbourhood itself: at each
@@ -112,11 +128,13 @@ openvdb::Vec3d gridGradient(const openvdb::FloatGrid& grid, const openvdb::Vec3d
 /// linearly on the Delaunay tetrahedron containing the position (containingTetrahedron), so at
 /// a mesh point on a lattice edge it blends the edge's two samples. Its stencil spans T, against
 /// 2T for central differences on either cubic sub-lattice alone (and 2h = 1.41 T for a Cartesian
-/// grid at the paper's density). Exact for linear fields.
+/// grid at the paper's density). Exact for linear fields. Positions go through the primary
+/// grid's transform. Value units per world unit; thread-safe on a const volume, as gridGradient.
 openvdb::Vec3d bccGradient(const BccFloatGrid& grid, const openvdb::Vec3d& world);
 
 /// @brief Gradient normals at every point of @a mesh (unit, towards larger values: the outward
-/// normal of a level set), as writeMesh() takes them. Zero where the gradient vanishes.
+/// normal of a level set), as writeMesh() takes them. Zero where the gradient vanishes. In
+/// parallel over the points (TBB); thread-safe on a const grid and mesh.
 std::vector<openvdb::Vec3s> gradientNormals(const openvdb::FloatGrid& grid, const PolygonMesh& mesh);
 std::vector<openvdb::Vec3s> gradientNormals(const BccFloatGrid& grid, const PolygonMesh& mesh);
 
@@ -127,15 +145,19 @@ double angleDegrees(const openvdb::Vec3d& a, const openvdb::Vec3d& b);
 // Errors against an analytic surface
 
 /// @brief Distances of the mesh's points to the surface, divided by @a unit (e.g. the
-/// Cartesian voxel size, so that the result is in voxels).
+/// Cartesian voxel size, so that the result is in voxels). Points outside the surface's domain
+/// are excluded; points whose projection does not converge count as failed.
 ErrorStats pointDistanceError(const PolygonMesh& mesh, const AnalyticSurface& surface, double unit = 1.0);
 
 /// @brief Angles (degrees) between each triangle's normal (quads as two triangles) and the true
-/// normal at the triangle's centroid. Degenerate triangles are counted as failed.
+/// normal at the triangle's centroid. Degenerate triangles (and zero true normals) are counted
+/// as failed; triangles with a corner outside the surface's domain are excluded.
+/// @throw std::out_of_range if a face refers to a missing point
 ErrorStats faceNormalError(const PolygonMesh& mesh, const AnalyticSurface& surface);
 
 /// @brief Angles (degrees) between per-point @a normals (towards larger values, as
 /// meshVertexNormals() and gradientNormals() give them) and the true normal at each point.
+/// Zero normals count as failed; points outside the surface's domain are excluded.
 /// @throw openvdb::ValueError if there is not one normal per point
 ErrorStats vertexNormalError(const PolygonMesh& mesh, const std::vector<openvdb::Vec3s>& normals,
     const AnalyticSurface& surface);
@@ -144,11 +166,16 @@ ErrorStats vertexNormalError(const PolygonMesh& mesh, const std::vector<openvdb:
 // Errors against a reference mesh
 
 /// @brief Closest-point queries on a triangle mesh (quads split along 0–2), through a uniform
-/// grid of buckets over the triangles; queries are exact Euclidean distances.
+/// grid of buckets over the triangles; queries are exact Euclidean distances, in world units.
+/// The reference's triangles are copied in (double precision): the mesh need not outlive it.
+/// Once built, the const members may be called from any number of threads at once.
 class MeshDistance
 {
 public:
-    /// @param cellSize  bucket size in world units; 0 picks twice the mean edge length
+    /// @param cellSize  bucket size in world units; 0 picks twice the mean edge length. It is
+    ///                  raised where needed so that the buckets' indices stay within ±2^20.
+    /// @throw std::out_of_range if a face of @a reference refers to a missing point
+    /// @note Serial.
     explicit MeshDistance(const PolygonMesh& reference, double cellSize = 0.0);
     ~MeshDistance();
     MeshDistance(const MeshDistance&) = delete;
@@ -157,12 +184,14 @@ public:
     struct Hit {
         double distance = 0.0;   ///< world units (+infinity for an empty reference)
         std::uint64_t triangle = 0; ///< index into the reference's triangles (quads as two)
-        openvdb::Vec3d closest{0.0};
+        openvdb::Vec3d closest{0.0}; ///< the closest point of that triangle (world units)
     };
     /// The closest point of the reference to @a p. Thread-safe.
     Hit closest(const openvdb::Vec3d& p) const;
     /// Unit normal of reference triangle @a t, towards larger values (triangleNormal()).
+    /// @throw std::out_of_range if @a t is not below triangleCount()
     openvdb::Vec3d normal(std::uint64_t t) const;
+    /// Triangles of the reference, quads counting two.
     size_t triangleCount() const;
 
 private:
@@ -170,12 +199,16 @@ private:
     std::unique_ptr<Impl> mImpl;
 };
 
-/// Distances of the mesh's points to the reference mesh, divided by @a unit.
+/// Distances of the mesh's points to the reference mesh (world units), divided by @a unit;
+/// +infinity (failed) against an empty reference.
 ErrorStats pointDistanceError(const PolygonMesh& mesh, const MeshDistance& reference, double unit = 1.0);
 /// Angles (degrees) between each triangle's normal and the normal of the reference triangle
-/// closest to its centroid.
+/// closest to its centroid (degenerate ones, or an empty reference: failed).
+/// @throw std::out_of_range if a face refers to a missing point
 ErrorStats faceNormalError(const PolygonMesh& mesh, const MeshDistance& reference);
-/// Angles (degrees) between per-point normals and the normal of the closest reference triangle.
+/// Angles (degrees) between per-point normals and the normal of the closest reference triangle
+/// (zero normals, or an empty reference: failed).
+/// @throw openvdb::ValueError if there is not one normal per point
 ErrorStats vertexNormalError(const PolygonMesh& mesh, const std::vector<openvdb::Vec3s>& normals,
     const MeshDistance& reference);
 

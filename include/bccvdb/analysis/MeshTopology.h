@@ -82,12 +82,14 @@ struct MeshTopology {
         return boundaryEdges == 0 && nonManifoldEdges == 0 && nonManifoldVertices == 0 &&
                orientationConsistent();
     }
-    /// Several lines, "name: value", for reports.
+    /// Several lines, "name: value", for reports (the text operator<< writes).
     std::string report() const;
 };
 
+/// Write report()'s lines: the totals, then at most 8 components (the largest).
 std::ostream& operator<<(std::ostream& os, const MeshTopology& t);
 
+/// @brief Tolerances and extras of analyseMeshTopology().
 struct MeshTopologyOptions {
     /// Two points are duplicates when every coordinate differs by at most this (world units).
     /// 0 means exactly equal coordinates (+0 and -0 are equal).
@@ -99,14 +101,18 @@ struct MeshTopologyOptions {
 };
 
 /// @brief Analyse the topology and geometry of a mesh in time linear in its size.
-/// @throw openvdb::ValueError if a face refers to a point index out of range, naming it.
+/// @details Serial; only reads the mesh, so concurrent calls (on the same const mesh too) are
+///          fine. Memory: a few arrays per corner and per edge, linear in the mesh's size.
+/// @throw openvdb::ValueError if a face refers to a point index out of range, naming it, or if
+///        the mesh has too many points or faces for 32-bit indices.
 MeshTopology analyseMeshTopology(const PolygonMesh& mesh, const MeshTopologyOptions& options = {});
 
 /// @brief Smallest interior angle of triangle (a,b,c), in degrees; 0 for a degenerate triangle.
 double triangleMinAngle(const openvdb::Vec3d& a, const openvdb::Vec3d& b, const openvdb::Vec3d& c);
 
 /// @brief The smallest angle (degrees) of every triangle: mesh.triangles in order, then each
-/// quad as its two triangles (0,1,2) and (0,2,3).
+/// quad as its two triangles (0,1,2) and (0,2,3). Serial.
+/// @throw openvdb::ValueError if a face refers to a point index out of range
 std::vector<double> triangleMinAngles(const PolygonMesh& mesh);
 
 /// @brief Summary of the smallest angles of a mesh's triangles (quads split along 0–2).
@@ -120,6 +126,7 @@ struct TriangleQuality {
 };
 
 /// @brief Minimum-angle statistics; @a thresholdDegrees defaults to 10°.
+/// @throw openvdb::ValueError as triangleMinAngles
 TriangleQuality triangleQuality(const PolygonMesh& mesh, double thresholdDegrees = 10.0);
 
 } // namespace bccvdb

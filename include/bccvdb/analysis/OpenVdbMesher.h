@@ -12,7 +12,10 @@ namespace bccvdb {
 /// as quads), so that callers need not include OpenVDB's tools headers.
 /// @param isovalue    in the grid's value units
 /// @param adaptivity  0 (no simplification) … 1, as volumeToMesh's
-/// @param threads     worker threads (0: TBB's default); the mesh does not depend on it
+/// @param threads     worker threads (> 0: a tbb::task_arena of that many; 0: TBB's default);
+///                    the mesh does not depend on it. volumeToMesh runs in parallel (TBB).
+/// @return points in world units (the grid's transform), faces in volumeToMesh's winding
+///         (PolygonMesh.h)
 /// @throw whatever volumeToMesh throws (std::bad_alloc for a mesh larger than memory)
 /// @note Thread-safe for concurrent calls on different grids or on the same const grid.
 PolygonMesh openvdbVolumeToMesh(const openvdb::FloatGrid& grid, double isovalue,

@@ -36,13 +36,16 @@ struct CellDefinition {
 /// cell with a centre vertex, bit vertices.size() is the centre's.
 /// Triangles list edge indices; the mesh point of edge e lies on the segment between its two
 /// vertices where the linear interpolant equals the isovalue. Triangles are wound so that
-/// (b - a) × (c - a), with the cell's real vertex positions, points towards the above side.
+/// (b - a) × (c - a), with the cell's real vertex positions, points towards the above side (the
+/// extractor swaps two corners of each, into PolygonMesh's volumeToMesh winding).
 struct CaseTable {
     std::vector<std::array<std::uint8_t, 2>> edges; ///< vertex index pairs that may carry points
     std::vector<std::uint32_t> caseOffsets;         ///< 2^bits + 1 offsets into triangles
-    std::vector<std::array<std::uint8_t, 3>> triangles;
+    std::vector<std::array<std::uint8_t, 3>> triangles; ///< indices into edges, case after case
 
+    /// Number of cases, 2^bits (bits: the cell's vertices, plus one for a centre vertex).
     int caseCount() const { return int(caseOffsets.size()) - 1; }
+    /// Triangles of case @a caseIndex, which must lie in [0, caseCount()) (not checked).
     int triangleCount(int caseIndex) const
     {
         return int(caseOffsets[caseIndex + 1] - caseOffsets[caseIndex]);
@@ -51,7 +54,7 @@ struct CaseTable {
 
 /// @brief All cells a method enumerates per anchor sample, each with its case table.
 struct MethodCells {
-    Method method;
+    Method method; ///< the method these cells belong to
     std::vector<CellDefinition> cells;
     std::vector<CaseTable> tables; ///< tables[i] belongs to cells[i]
     /// Cells per sample of the lattice (MT 6, octahedra 1.5, MMH 1, MC 1), for Section 8.
@@ -77,6 +80,13 @@ struct MethodCells {
 /// - MC: the cube p+{0,1}³, vertex i at (i&1, i>>1&1, i>>2&1), 12 edges, no tetrahedra.
 /// Table edges are the cell's edges in lexicographic vertex-pair order (plus MMH's spine).
 /// Every straddling cell edge carries a point in every case, so neighbouring cells meet.
+///
+/// The first call for a method generates its tables (milliseconds: TableGenerationInfo::seconds);
+/// every later call returns the same object, which lives until the program ends.
+/// Thread-safe: generation runs once per method (std::call_once), and concurrent callers wait
+/// for it.
+/// @throw std::invalid_argument for a value outside Method; std::logic_error only if the
+///        generator's own consistency checks fail (a bug, which the tests would show)
 const MethodCells& methodCells(Method m);
 
 /// @brief Section 8's model for one method, computed from our own table.
@@ -84,10 +94,12 @@ struct TheoreticalCounts {
     /// Mean over all cases but the two empty ones (MOAVG: the 124 cases whose six real
     /// vertices straddle, each with either centre bit).
     double trianglesPerCell = 0.0;
-    int nonEmptyCases = 0;
+    int nonEmptyCases = 0;             ///< cases counted in the mean
     std::vector<int> histogram;        ///< histogram[k] = cases with exactly k triangles
     double paperTrianglesPerCell = 0.0; ///< the paper's figure (0 where it gives none)
 };
+/// @brief Section 8's model of method @a m, from the case table of the first cell of
+/// methodCells(m). Computed on each call; thread-safe; throws as methodCells().
 TheoreticalCounts theoreticalCounts(Method m);
 
 /// @brief What the generator did for one method (reports and tests).
@@ -99,24 +111,28 @@ struct TableGenerationInfo {
     /// Per cell: the cases that contain a tube (annulus) between two boundary loops.
     std::vector<std::vector<int>> annulusCases;
 };
-/// @brief The generation record of a method (generates the tables first if needed).
+/// @brief The generation record of a method (generates the tables first if needed). The same
+/// object on every call; thread-safe and throwing as methodCells().
 const TableGenerationInfo& tableGenerationInfo(Method m);
 
 
 /// @brief Section 8 extended: the prediction computed from our tables.
 struct PredictedRatio {
-    double cellsPerSample = 1.0;
+    double cellsPerSample = 1.0; ///< as MethodCells::cellsPerSample
     /// Expected triangles per N^(2/3) (N = Cartesian samples): t·(cellsPerSample·√½)^(2/3) for
     /// BCC methods (a BCC volume of equal quality holds √½·N samples), t for MC.
     double trianglesPerN23 = 0.0;
     double ratioToMC = 0.0;      ///< trianglesPerN23 over MC's, both from our tables
     double paperRatioToMC = 0.0; ///< the paper's printed prediction (0 where it gives none)
 };
+/// @brief The prediction for method @a m (generates its tables and MC's if needed).
+/// Thread-safe; throws as methodCells().
 PredictedRatio predictedRatio(Method m);
 
 /// @brief A plain-text report of Section 8's model from our tables (what `vdb_bcc -theory`
 /// prints): triangles per cell, case histograms, predicted ratios against Marching Cubes, the
-/// cases that keep an interior vertex, and generation times.
+/// cases that keep an interior vertex, and generation times (milliseconds). Generates every
+/// method's tables first if needed; thread-safe; throws as methodCells().
 std::string formatTheoryReport();
 
 } // namespace bccvdb

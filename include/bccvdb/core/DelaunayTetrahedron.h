@@ -19,9 +19,11 @@ struct DelaunayTetrahedron {
 };
 
 /// @brief The tetrahedron containing @a x, a position in primary index units (x = (world −
-/// origin)/T), and the weights that interpolate linearly inside it. A point on a face or an edge
-/// gets one of the tetrahedra sharing it, with zero weights for the vertices off that face or
-/// edge, so the interpolation is continuous. Thread-safe, no allocation.
+/// origin)/T, e.g. `volume.primary().transform().worldToIndex(world)`), and the weights that
+/// interpolate linearly inside it. A point on a face or an edge gets one of the tetrahedra
+/// sharing it, with zero weights for the vertices off that face or edge, so the interpolation
+/// is continuous. The vertices are sample indices (lattice index units); whether those samples
+/// are stored is not looked at. Thread-safe, no allocation, never throws.
 DelaunayTetrahedron containingTetrahedron(const openvdb::Vec3d& x);
 
 } // namespace bccvdb

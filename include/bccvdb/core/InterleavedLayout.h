@@ -28,12 +28,15 @@ struct InterleavedExtent {
     int ny = 0;
     int nz = 0; ///< planes: (nz+1)/2 primary, nz/2 secondary
 
+    /// Planes (z layers of the array) holding primary samples: the even ones.
     int primaryPlanes() const { return (nz + 1) / 2; }
+    /// Planes holding secondary samples: the odd ones.
     int secondaryPlanes() const { return nz / 2; }
+    /// True when any dimension is not positive.
     bool empty() const { return nx <= 0 || ny <= 0 || nz <= 0; }
     /// Number of array elements (0 if empty).
     size_t size() const { return empty() ? 0 : size_t(nx) * size_t(ny) * size_t(nz); }
-    /// Array offset of element (x, y, z).
+    /// Array offset of element (x, y, z), in elements (not checked against the dimensions).
     size_t offset(int x, int y, int z) const
     {
         return size_t(x) + size_t(nx) * (size_t(y) + size_t(ny) * size_t(z));
@@ -52,6 +55,7 @@ struct InterleavedExtent {
 /// @details Plane 0 is always a primary plane, so `start.z` is the lowest k of any active
 ///          sample on either lattice; the array of a volume made by interleavedToBcc() gets its
 ///          original dimensions back. An empty extent (nz == 0) if nothing is active.
+///          Only reads the volume: concurrent calls on the same const volume are fine.
 InterleavedExtent interleavedExtent(const BccFloatGrid& grid);
 
 /// @brief Make a BCC volume from an array in the Eq. 7 layout; every sample becomes active.
@@ -61,7 +65,11 @@ InterleavedExtent interleavedExtent(const BccFloatGrid& grid);
 ///                    elements along x or y; planes are T/2 apart along z
 /// @param origin      world position of element (0,0,0), i.e. of primary sample (0,0,0)
 /// @param background  value of the samples not stored (outside the array)
-/// @throw openvdb::ValueError for non-positive dimensions, a null @a data or a bad spacing
+/// @return a volume called "bcc" (see BccGrid's constructor)
+/// @throw openvdb::ValueError for non-positive dimensions, dimensions whose element count
+///        cannot be addressed, a null @a data or a spacing that is not positive and finite
+/// @note Builds the leaves in parallel (TBB), reading @a data only. It does not check the memory
+///       bound itself (readRawBcc does, with estimateRawImportBytes, before reading).
 BccFloatGrid interleavedToBcc(const float* data, int nx, int ny, int nz, double spacing = 1.0,
     const openvdb::Vec3d& origin = openvdb::Vec3d(0.0), float background = 0.0f);
 
@@ -71,6 +79,8 @@ BccFloatGrid interleavedToBcc(const float* data, int nx, int ny, int nz, double 
 ///                Elements whose sample is not active get the value the tree reports there.
 /// @return extent.size() values, x fastest
 /// @throw openvdb::ValueError if @a extent is empty or its size does not fit in memory indices
+/// @note Runs in parallel over planes (TBB), each task with its own accessors: concurrent calls
+///       on the same const volume are fine.
 std::vector<float> bccToInterleaved(const BccFloatGrid& grid, const InterleavedExtent& extent);
 
 /// @brief Make a Cartesian grid from an x-fastest array; every voxel becomes active.
@@ -79,14 +89,18 @@ std::vector<float> bccToInterleaved(const BccFloatGrid& grid, const InterleavedE
 /// @param voxelSize   voxel size in world units (> 0)
 /// @param origin      world position of voxel (0,0,0)
 /// @param background  the grid's background value
-/// @throw openvdb::ValueError for non-positive dimensions, a null @a data or a bad voxel size
+/// @throw openvdb::ValueError for non-positive dimensions, dimensions whose element count cannot
+///        be addressed, a null @a data or a voxel size that is not positive and finite
+/// @note Builds the leaves in parallel (TBB); no memory check of its own (as interleavedToBcc).
 openvdb::FloatGrid::Ptr denseToGrid(const float* data, int nx, int ny, int nz,
     double voxelSize = 1.0, const openvdb::Vec3d& origin = openvdb::Vec3d(0.0),
     float background = 0.0f);
 
 /// @brief Copy the voxels of @a box (index space, inclusive) into an x-fastest array.
-/// @details Voxels that are not active get the value the tree reports there.
-/// @throw openvdb::ValueError if @a box is empty
+/// @details Voxels that are not active get the value the tree reports there. The array holds
+///          box.volume() floats (4 bytes each), allocated without a memory check. Runs in
+///          parallel over z slices (TBB); concurrent calls on the same const grid are fine.
+/// @throw openvdb::ValueError if @a box is empty or its element count cannot be addressed
 std::vector<float> gridToDense(const openvdb::FloatGrid& grid, const openvdb::CoordBBox& box);
 
 } // namespace bccvdb

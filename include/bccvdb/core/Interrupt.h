@@ -5,7 +5,8 @@
 // The long calls of bccvdb (extraction, Marching Cubes, sweeps, resampling, writing meshes and
 // .vdb files) take an optional Interrupter*. (Reading files does not yet: OpenVDB's own reader
 // cannot be interrupted inside a grid.) It calls start(name) once, wasInterrupted(p)
-// now and then with p rising from 0 to 100, and end() once, on success and on failure alike.
+// now and then with p rising from 0 to 100 (or -1, OpenVDB's "no percentage", where a call only
+// checks between steps), and end() once, on success and on failure alike.
 // When wasInterrupted returns true the call throws InterruptedError: it returns nothing, frees
 // what it allocated and leaves no output file behind.
 //
@@ -31,10 +32,12 @@
 namespace bccvdb {
 
 /// OpenVDB's interrupter interface. bccvdb calls wasInterrupted() from its worker threads, so an
-/// implementation must be thread-safe (as OpenVDB's documentation also requires).
+/// implementation must be thread-safe (as OpenVDB's documentation also requires). The interrupter
+/// is only borrowed: it must outlive the call it is passed to.
 using Interrupter = openvdb::util::NullInterrupter;
 
-/// @brief Thrown by a long call whose interrupter asked it to stop.
+/// @brief Thrown by a long call whose interrupter asked it to stop; bccvdb's calls say
+/// "NAME was interrupted", NAME being what they passed to start().
 class InterruptedError : public openvdb::Exception
 {
 public:
@@ -51,21 +54,28 @@ public:
 /// a share [from, to] of the whole; advance() adds done units to the current stage from any
 /// thread and polls wasInterrupted() whenever the whole's permille changes (at most about a
 /// thousand polls per operation, as OpenVDB asks), throwing InterruptedError once it says stop.
-/// With a null interrupter every member does nothing but count.
+/// With a null interrupter every member does nothing but count. Once the interrupter has said
+/// stop, every later poll throws again without asking it.
 class Progress
 {
 public:
+    /// @param interrupter  the caller's, or null
+    /// @param name         passed to start() and used in InterruptedError's message (null: "")
     Progress(Interrupter* interrupter, const char* name);
+    /// Calls end(), swallowing whatever it throws: the destructor also runs while an exception
+    /// (InterruptedError included) unwinds the operation.
     ~Progress();
     Progress(const Progress&) = delete;
     Progress& operator=(const Progress&) = delete;
 
-    /// Start a stage of @a units units that spans [@a from, @a to] of the whole (0 … 1). Call it
-    /// between parallel loops, not from inside one.
+    /// Start a stage of @a units units that spans [@a from, @a to] of the whole (0 … 1, clamped).
+    /// Not thread-safe: call it between parallel loops, not from inside one. It polls the
+    /// interrupter at the stage's start. @throw InterruptedError
     void beginStage(double from, double to, std::uint64_t units);
     /// Add @a units done to the current stage; thread-safe. @throw InterruptedError
     void advance(std::uint64_t units = 1);
-    /// Poll the interrupter without advancing; thread-safe. @throw InterruptedError
+    /// Poll the interrupter without advancing (wasInterrupted(-1)); thread-safe.
+    /// @throw InterruptedError
     void check();
     /// Report 100% (the last chance to stop before the result is handed over).
     /// @throw InterruptedError

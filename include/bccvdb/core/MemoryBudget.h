@@ -17,10 +17,12 @@ namespace bccvdb {
 /// /proc/meminfo's MemAvailable, the headroom (limit − usage) of every memory cgroup the process
 /// is in (v2 `memory.max` / `memory.current` up the hierarchy, or v1 `memory.limit_in_bytes` /
 /// `memory.usage_in_bytes`), and RLIMIT_AS less the current address space when that is finite.
-/// @return UINT64_MAX when nothing can be read (no /proc)
+/// Without MemAvailable it falls back to sysconf(_SC_AVPHYS_PAGES).
+/// @details Read afresh on every call (a few small /proc and /sys files). Thread-safe.
+/// @return bytes; UINT64_MAX when no source gives a figure (no /proc, no limits)
 std::uint64_t availableMemoryBytes();
 
-/// Resident memory of this process now (/proc/self/statm), in bytes; 0 when unknown.
+/// Resident memory of this process now (/proc/self/statm), in bytes; 0 when unknown. Thread-safe.
 std::uint64_t currentMemoryUsageBytes();
 
 /// @brief Set the process-wide memory bound (what `max_memory=` gives), in bytes: the most this
@@ -28,22 +30,24 @@ std::uint64_t currentMemoryUsageBytes();
 /// @param bytes  0 restores the default: the bound is then availableMemoryBytes() at each check
 /// @note Thread-safe (an atomic); meant to be set before the work starts.
 void setMaxMemory(std::uint64_t bytes);
-/// The bound set by setMaxMemory(), or 0 for the default.
+/// The bound set by setMaxMemory(), in bytes, or 0 for the default. Thread-safe.
 std::uint64_t maxMemory();
 
 /// @brief Bytes a new allocation may take now: with a bound set, the bound less what the process
 /// already uses (never below 0); without one, availableMemoryBytes() (which counts every other
-/// process, and so already leaves out what this one holds).
+/// process, and so already leaves out what this one holds). Thread-safe.
 std::uint64_t memoryHeadroomBytes();
 
 /// @brief Parse a size for `max_memory=`: a number, optionally fractional, with an optional unit
-/// K, M, G or T (powers of 1024; "KB", "KiB", "k" and the like are accepted too, any case), or
-/// plain bytes without a unit. "0", "auto" and "" mean the default (return 0).
+/// K, M, G, T or P (powers of 1024; "KB", "KiB", "k" and the like are accepted too, any case), or
+/// plain bytes without a unit (or with "B"). Whitespace is ignored; the result is rounded down to
+/// whole bytes. "0", "auto" and "" mean the default (return 0).
 /// @throw openvdb::ValueError naming the text for anything else, a negative or non-finite
 ///        number, or a size beyond 2^64 bytes
 std::uint64_t parseMemorySize(const std::string& text);
 
-/// "1.50 GiB", "512.00 MiB", "17 bytes": two decimals from 1 KiB on.
+/// "1.50 GiB", "512.00 MiB", "17 bytes": two decimals from 1 KiB on (binary units); UINT64_MAX,
+/// the saturated "unbounded" estimate, reads "more than 16 EiB".
 std::string formatBytes(std::uint64_t bytes);
 
 /// @brief Refuse a step that would need @a bytes more than memoryHeadroomBytes().
@@ -51,16 +55,21 @@ std::string formatBytes(std::uint64_t bytes);
 /// @param what   what the memory is for, e.g. "reading raw file 'x.raw' (512x512x512 uint8)"
 /// @throw openvdb::ValueError, one line: "not enough memory for WHAT: it needs about X, but
 ///        only Y may be used (...)", saying whether Y comes from max_memory= or from the machine
+/// @note Thread-safe. A check is a snapshot, not a reservation: two steps checked at the same
+///       time on different threads may both pass and together exceed the bound.
 void checkAllocation(std::uint64_t bytes, const std::string& what);
 
 // ---------------------------------------------------------------------------------------------
 // Saturating arithmetic for estimates: one that overflows is "more than any machine has".
 
+/// The saturated estimate: more bytes than any machine has.
 constexpr std::uint64_t kUnboundedBytes = std::numeric_limits<std::uint64_t>::max();
+/// a + b, or kUnboundedBytes if that overflows.
 inline std::uint64_t saturatingAdd(std::uint64_t a, std::uint64_t b)
 {
     return a > kUnboundedBytes - b ? kUnboundedBytes : a + b;
 }
+/// a · b, or kUnboundedBytes if that overflows.
 inline std::uint64_t saturatingMul(std::uint64_t a, std::uint64_t b)
 {
     return (a != 0 && b > kUnboundedBytes / a) ? kUnboundedBytes : a * b;

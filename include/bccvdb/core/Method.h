@@ -18,11 +18,13 @@ enum class Method : std::uint8_t {
     MC     ///< Marching Cubes on a Cartesian grid (crack-free table)
 };
 
-/// Every method, in the order above.
+/// Every method, in the order above. (All functions here are thread-safe and never throw.)
 const std::vector<Method>& allMethods();
-/// Command-line name: "mt", "mo", "mo3b", "moavg", "mmo", "mmh", "mc".
+/// Command-line name: "mt", "mo", "mo3b", "moavg", "mmo", "mmh", "mc" ("?" for a value outside
+/// the enum).
 const char* methodName(Method m);
-/// Parse a command-line name; returns false for an unknown one.
+/// Parse a command-line name (exact, case-sensitive); returns false, leaving @a out alone, for an
+/// unknown one.
 bool parseMethod(const std::string& name, Method& out);
 /// True for every method that meshes a BCC volume (all but MC, which meshes Cartesian grids):
 /// extractIsosurface takes these, marchingCubes is MC.

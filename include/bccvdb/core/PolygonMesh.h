@@ -15,12 +15,13 @@ namespace bccvdb {
 /// mesh comes out negative, exactly as for volumeToMesh's own output (checked in the tests).
 /// The mesh writers convert to the counter-clockwise convention of PLY, OBJ and STL files.
 struct PolygonMesh {
-    std::vector<openvdb::Vec3s> points;
-    std::vector<openvdb::Vec3I> triangles;
-    std::vector<openvdb::Vec4I> quads;
+    std::vector<openvdb::Vec3s> points;    ///< world units
+    std::vector<openvdb::Vec3I> triangles; ///< indices into points
+    std::vector<openvdb::Vec4I> quads;     ///< indices into points (bccvdb's extractors make none)
 
     /// Triangles, counting each quad as two.
     size_t triangleCount() const { return triangles.size() + 2 * quads.size(); }
+    /// True when there are no faces (points alone do not count).
     bool empty() const { return triangles.empty() && quads.empty(); }
 };
 

@@ -13,7 +13,8 @@
 
 namespace bccvdb {
 
-/// A scalar function of a world-space position.
+/// A scalar function of a world-space position. The samplers call it from several TBB worker
+/// threads at once, so it must be thread-safe (a pure function is).
 using ScalarFunction = std::function<double(const openvdb::Vec3d&)>;
 
 // ---------------------------------------------------------------------------------------------
@@ -25,16 +26,25 @@ using ScalarFunction = std::function<double(const openvdb::Vec3d&)>;
 /// @param voxelSize  voxel size h in world units (> 0)
 /// @param origin     world position of voxel (0,0,0)
 /// @param background value of the unstored voxels
+/// @return an unnamed grid; an empty one for an empty box
 /// @note Runs in parallel over leaves; @a f must be safe to call from several threads.
-/// @throw openvdb::ValueError for a bad voxel size, or a box whose grid would not fit in memory
+/// @throw openvdb::ValueError for a voxel size that is not positive and finite, or a box whose
+///        grid would not fit in memory (estimateDenseFloatGridBytes, checked by checkAllocation
+///        before anything is allocated)
 openvdb::FloatGrid::Ptr sampleCartesian(const ScalarFunction& f, const openvdb::CoordBBox& box,
     double voxelSize, const openvdb::Vec3d& origin = openvdb::Vec3d(0.0), float background = 0.0f);
 
 /// @brief Sample @a f at the samples of @a box on a BCC lattice, all of them active.
 /// @param f        evaluated at `origin + T·(i,j,k)` (primary) and `origin + T·(i+½,j+½,k+½)`
 ///                 (secondary)
+/// @param box      index box of each lattice to fill (inclusive); nothing outside is stored
 /// @param spacing  lattice spacing T in world units (> 0)
 /// @param origin   world position of primary sample (0,0,0)
+/// @param background value of the unstored samples (both lattices)
+/// @return a volume called "bcc"
+/// @note Runs in parallel over leaves, as sampleCartesian; @a f must be thread-safe.
+/// @throw openvdb::ValueError for a spacing that is not positive and finite, or boxes whose
+///        grids would not fit in memory (checked before anything is allocated)
 BccFloatGrid sampleBcc(const ScalarFunction& f, const BccBox& box, double spacing,
     const openvdb::Vec3d& origin = openvdb::Vec3d(0.0), float background = 0.0f);
 
@@ -46,6 +56,7 @@ BccFloatGrid sampleBcc(const ScalarFunction& f, const BccBox& box, double spacin
 /// @param p   position in world units (the function is defined for any p; its domain is [−1,1]³)
 /// @param fM  modulation frequency f_M (6 in the paper and in Marschner & Lobb 1994)
 /// @param alpha  α (0.25)
+/// @return ρ (dimensionless). Pure: thread-safe, never throws.
 double marschnerLobb(const openvdb::Vec3d& p, double fM = 6.0, double alpha = 0.25);
 
 /// @brief Marschner–Lobb on an n³ Cartesian lattice over [−1,1]³.
@@ -53,7 +64,9 @@ double marschnerLobb(const openvdb::Vec3d& p, double fM = 6.0, double alpha = 0.
 /// (−1,−1,−1), voxel (n−1,n−1,n−1) at (1,1,1); all n³ voxels active, background 0.
 /// @param n          samples per axis (≥ 2)
 /// @param eightBit   store `round(255·ρ)` (integers 0…255, as the paper's 8-bit data) instead of ρ
-/// @throw openvdb::ValueError if n < 2
+/// @return a grid named "marschner_lobb"; sampled in parallel (TBB)
+/// @throw openvdb::ValueError if n < 2, or if the grid would not fit in memory (checked before
+///        it is allocated)
 openvdb::FloatGrid::Ptr createCartesianMarschnerLobb(int n, bool eightBit = false);
 
 /// @brief Marschner–Lobb on a BCC lattice over [−1,1]³, as the paper's 28×28×56 for m = 28.
@@ -63,7 +76,9 @@ openvdb::FloatGrid::Ptr createCartesianMarschnerLobb(int n, bool eightBit = fals
 /// paper's interleaved layout (Eq. 7) that is m × m samples per plane and 2m planes.
 /// @param m          primary samples per axis (≥ 2)
 /// @param eightBit   as for createCartesianMarschnerLobb
-/// @throw openvdb::ValueError if m < 2
+/// @return a volume named "marschner_lobb"; sampled in parallel (TBB)
+/// @throw openvdb::ValueError if m < 2, or if the volume would not fit in memory (checked before
+///        it is allocated)
 BccFloatGrid createBccMarschnerLobb(int m, bool eightBit = false);
 
 // ---------------------------------------------------------------------------------------------
@@ -76,6 +91,9 @@ BccFloatGrid createBccMarschnerLobb(int m, bool eightBit = false);
 /// @param radius, center  world units
 /// @param voxelSize       world units (> 0)
 /// @param halfWidth       band half-width in voxels
+/// @return bytes, saturating at UINT64_MAX; 0 for arguments that are not positive and finite
+///         (the generator refuses those itself). The figure grows with the current TBB arena's
+///         thread count. Thread-safe, never throws.
 std::uint64_t estimateCartesianLevelSetSphereBytes(
     double radius, const openvdb::Vec3d& center, double voxelSize, double halfWidth);
 
@@ -85,6 +103,8 @@ std::uint64_t estimateCartesianLevelSetSphereBytes(
 /// @param spacing         lattice spacing T in world units (> 0)
 /// @param halfWidth       band half-width in units of T
 /// @param origin          world position of primary sample (0,0,0)
+/// @return bytes, saturating at UINT64_MAX; 0 for arguments that are not positive and finite.
+///         Thread-safe, never throws.
 std::uint64_t estimateBccLevelSetSphereBytes(double radius, const openvdb::Vec3d& center,
     double spacing, double halfWidth, const openvdb::Vec3d& origin = openvdb::Vec3d(0.0));
 
@@ -94,6 +114,10 @@ std::uint64_t estimateBccLevelSetSphereBytes(double radius, const openvdb::Vec3d
 /// @param center     sphere centre in world units
 /// @param voxelSize  voxel size h in world units; voxel (0,0,0) lies at the world origin
 /// @param halfWidth  band half-width in voxels (> 1)
+/// @throw openvdb::ValueError if the grid would not fit in memory (the estimate above, checked
+///        before OpenVDB allocates), and from OpenVDB if radius ≤ 0, voxelSize ≤ 0 or
+///        halfWidth ≤ 1
+/// @note Runs in parallel internally (OpenVDB's threaded rasteriser, TBB).
 openvdb::FloatGrid::Ptr createCartesianLevelSetSphere(float radius, const openvdb::Vec3f& center,
     float voxelSize, float halfWidth = float(openvdb::LEVEL_SET_HALF_WIDTH));
 
@@ -116,7 +140,12 @@ openvdb::FloatGrid::Ptr createCartesianLevelSetSphere(float radius, const openvd
 ///                   For the same band in world units as a Cartesian sphere of voxel size h and
 ///                   half-width w, pass `w·h/T` (or use createBccLevelSetSphereWorldBand).
 /// @param origin     world position of primary sample (0,0,0)
-/// @throw openvdb::ValueError if radius ≤ 0, spacing ≤ 0 or halfWidth ≤ 1
+/// @return a volume named "sphere", TreeT being openvdb::FloatTree or openvdb::DoubleTree
+/// @throw openvdb::ValueError if radius ≤ 0, spacing ≤ 0 or halfWidth ≤ 1 (or any is not finite),
+///        or if the volume would not fit in memory (estimateBccLevelSetSphereBytes, checked
+///        before anything is allocated)
+/// @note Runs in parallel internally: the band in tasks over columns of leaves (TBB), then
+///       OpenVDB's threaded signedFloodFill.
 template <typename TreeT = openvdb::FloatTree>
 BccGrid<TreeT> createBccLevelSetSphere(double radius, const openvdb::Vec3d& center, double spacing,
     double halfWidth = double(openvdb::LEVEL_SET_HALF_WIDTH),
@@ -124,6 +153,7 @@ BccGrid<TreeT> createBccLevelSetSphere(double radius, const openvdb::Vec3d& cent
 
 /// @brief createBccLevelSetSphere with the band's half-width given in world units.
 /// @param worldHalfWidth  band half-width in world units (> spacing)
+/// @throw as createBccLevelSetSphere (worldHalfWidth ≤ spacing is a half-width ≤ 1)
 template <typename TreeT = openvdb::FloatTree>
 BccGrid<TreeT> createBccLevelSetSphereWorldBand(double radius, const openvdb::Vec3d& center,
     double spacing, double worldHalfWidth, const openvdb::Vec3d& origin = openvdb::Vec3d(0.0))
@@ -135,9 +165,12 @@ BccGrid<TreeT> createBccLevelSetSphereWorldBand(double radius, const openvdb::Ve
 /// @brief openvdb::tools::signedFloodFill on each lattice of a BCC level set: inactive values
 /// and tiles take ±background by the sign of the nearest active values, so that the inside
 /// reads negative. Each lattice must hold a closed band on its own.
+/// @note Runs in parallel internally (OpenVDB's threaded default); not thread-safe on the same
+///       volume (it rewrites the trees' inactive values and tiles).
 template <typename TreeT> void signedFloodFill(BccGrid<TreeT>& grid);
 
-/// @brief openvdb::tools::signedFloodFill on one Cartesian grid (float or double).
+/// @brief openvdb::tools::signedFloodFill on one Cartesian grid (float or double), here so that
+/// callers need not include OpenVDB's tools headers. Threaded, as the BCC overload.
 void signedFloodFill(openvdb::FloatGrid& grid);
 void signedFloodFill(openvdb::DoubleGrid& grid);
 

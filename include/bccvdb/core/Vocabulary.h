@@ -8,7 +8,8 @@
 
 namespace bccvdb {
 
-/// @brief The value among @a all whose @a name is @a text.
+/// @brief The value among @a all whose @a name is @a text (exact, case-sensitive comparison).
+/// @param name  the enumeration's naming function, EnumT → a string (e.g. methodName)
 /// @return false, leaving @a out alone, when no value has that name
 template <typename EnumT, typename NameFn>
 bool parseName(const std::vector<EnumT>& all, NameFn&& name, const std::string& text, EnumT& out)

@@ -17,14 +17,15 @@ namespace bccvdb {
 struct ExtractionStats {
     std::uint64_t cellsVisited = 0;     ///< cells with at least one active vertex, in visited blocks
     std::uint64_t cellsIntersected = 0; ///< cells whose vertices lie on both sides of the isovalue
-    std::uint64_t triangles = 0;
-    std::uint64_t points = 0;
+    std::uint64_t triangles = 0;        ///< mesh.triangles.size()
+    std::uint64_t points = 0;           ///< mesh.points.size()
     std::uint64_t blocksVisited = 0;    ///< 8³ blocks of anchors whose value range straddled
     std::uint64_t blocksSkipped = 0;    ///< candidate blocks skipped by their value range
     /// Passes over the visited blocks that classify cells, made by this call: the count pass and
     /// the generate pass (2), plus one recount where an active tile makes a block own points of
     /// its neighbours. Nothing else in an extraction walks the cells (tests hold it to this).
     std::uint64_t cellPasses = 0;
+    /// Triangles per intersected cell (0 when no cell is intersected).
     double trianglesPerCell() const
     {
         return cellsIntersected ? double(triangles) / double(cellsIntersected) : 0.0;
@@ -46,17 +47,19 @@ enum class Boundary : std::uint8_t {
     AllPrimaryActive,
 };
 
-/// Every boundary rule, in the order above.
+/// Every boundary rule, in the order above. (The three name functions are thread-safe and never
+/// throw.)
 const std::vector<Boundary>& allBoundaries();
-/// Command-line name: "active", "allactive", "primary".
+/// Command-line name: "active", "allactive", "primary" ("?" for a value outside the enum).
 const char* boundaryName(Boundary b);
 /// Parse a command-line name; false for an unknown one.
 bool parseBoundary(const std::string& name, Boundary& out);
 
 /// @brief How to extract. Every field has a default; `{}` is the usual choice.
 struct ExtractionOptions {
-    Boundary boundary = Boundary::Active;
-    /// Worker threads; 0 uses TBB's default. The output is identical for every count.
+    Boundary boundary = Boundary::Active; ///< which cells near the edge of the data are meshed
+    /// Worker threads (> 0: the call runs in a tbb::task_arena of that many); 0 uses TBB's
+    /// default. The output is identical for every count.
     int threads = 0;
     /// Also count ExtractionStats::cellsVisited (a little extra work in the count pass); without
     /// it cellsVisited is 0.
@@ -79,15 +82,18 @@ struct ExtractionResult {
 /// @return the welded mesh in world space (one point per intersected lattice edge used by a
 ///         face, plus MMH's case-13 spine points; triangles only) and its statistics. The mesh is
 ///         the same for any thread count.
-/// @throw openvdb::ValueError for Method::MC, a non-finite isovalue, an active sample that is
-///        NaN or infinite, or a table or mesh that would not fit in memory: the count pass gives
-///        the exact triangle and point counts, and the mesh is checked against the bound
-///        (checkAllocation in MemoryBudget.h) before it is allocated, with those counts in the
-///        message.
+/// @throw openvdb::ValueError for Method::MC, a non-finite isovalue, a NaN or infinite value
+///        that the cells could read (any leaf voxel, active or not, any tile, or the background:
+///        the message names one such sample), a leaf or active tile at an index of
+///        magnitude 2^19 − 24 or more on some axis, a mesh of more than 2^32 − 1 points, or a
+///        table or mesh that would not fit in memory: the count pass gives the exact triangle
+///        and point counts, and the mesh is checked against the bound (checkAllocation in
+///        MemoryBudget.h) before it is allocated, with those counts in the message.
 /// @throw InterruptedError when options.interrupter asks to stop (nothing is returned, nothing
 ///        is leaked). Progress: the scan to 10%, the count pass to 50% (55% with the rare recount),
 ///        the generate pass to 100%.
-/// @note Thread-safe: concurrent calls may share the same const grid.
+/// @note Thread-safe: concurrent calls may share the same const grid. Runs in parallel
+///       internally (TBB; options.threads workers).
 ///
 /// @code
 ///     bccvdb::ExtractionOptions options;
@@ -99,7 +105,7 @@ template<typename TreeT>
 ExtractionResult extractIsosurface(const BccGrid<TreeT>& grid, double isovalue, Method method,
     const ExtractionOptions& options);
 
-/// @brief The common call: the mesh alone, with the default options.
+/// @brief The common call: the mesh alone, with the default options. Throws as the full call.
 template<typename TreeT>
 PolygonMesh extractIsosurface(const BccGrid<TreeT>& grid, double isovalue, Method method)
 {
@@ -108,18 +114,25 @@ PolygonMesh extractIsosurface(const BccGrid<TreeT>& grid, double isovalue, Metho
 
 /// @brief Marching Cubes on a Cartesian scalar grid (float or double), with the same conventions,
 /// refusals, progress and thread-safety as extractIsosurface.
+/// @param grid      openvdb::FloatGrid or openvdb::DoubleGrid; points come out in world units,
+///                  through its transform
+/// @param isovalue  in the grid's value units
+/// @param options   boundary rule (AllPrimaryActive equals AllActive here), threads, statistics,
+///                  interrupter
 template<typename GridT>
 ExtractionResult marchingCubes(const GridT& grid, double isovalue, const ExtractionOptions& options);
 
-/// @brief The common call: the mesh alone, with the default options.
+/// @brief The common call: the mesh alone, with the default options. Throws as the full call.
 template<typename GridT>
 PolygonMesh marchingCubes(const GridT& grid, double isovalue)
 {
     return marchingCubes(grid, isovalue, ExtractionOptions()).mesh;
 }
 
-// Instantiated for float and double trees (double samples are classified exactly; points are
-// interpolated in double from the samples converted to float).
+// Instantiated for float and double trees. Double samples are classified after conversion to
+// float (against the smallest float not below the isovalue), so a double sample within float
+// rounding of the isovalue may count as not below it; points are interpolated in double from the
+// samples converted to float.
 extern template ExtractionResult extractIsosurface(const BccGrid<openvdb::FloatTree>&, double, Method,
     const ExtractionOptions&);
 extern template ExtractionResult extractIsosurface(const BccGrid<openvdb::DoubleTree>&, double, Method,

@@ -1,6 +1,24 @@
 // Resample.h: resampling between a Cartesian grid and a BCC volume, in both directions, with the
 // paper's width-three Kaiser-windowed sinc (Section 9), linear interpolation or nearest sample.
 // Sparse in, sparse out: only the neighbourhood of the active input is touched.
+//
+// Example: a 64³ Cartesian volume to BCC at the paper's density and at T = h, and back.
+//
+// @code
+//     #include <bccvdb/io/RawIO.h>
+//     #include <bccvdb/resample/Resample.h>
+//
+//     const openvdb::FloatGrid::Ptr fuel =
+//         bccvdb::readRawCartesian("fuel.raw", openvdb::Coord(64), bccvdb::RawType::UInt8);
+//     bccvdb::ResampleOptions options;                       // Kaiser, T = √2·h: 45×45×90
+//     const bccvdb::BccFloatGrid optimal = bccvdb::resampleToBcc(*fuel, options);
+//     options.scale = 1.0;                                   // T = h: 64×64×128, twice the samples
+//     const bccvdb::BccFloatGrid dense = bccvdb::resampleToBcc(*fuel, options);
+//     const openvdb::FloatGrid::Ptr back = bccvdb::resampleToCartesian(dense, options); // h = T
+// @endcode
+//
+// Everything here only reads its input: concurrent calls on the same const input are fine. The
+// resamplers run in parallel internally (TBB) unless ResampleOptions::threaded is false.
 #pragma once
 
 #include <bccvdb/core/BccGrid.h>
@@ -62,15 +80,19 @@ enum class IntegerValues : std::uint8_t {
 /// 29% fewer samples that holds the same band-limited signal (Section 2).
 constexpr double kOptimalBccScale = 1.41421356237309504880;
 
+/// @brief How resampleToBcc and resampleToCartesian resample. Every field has a default; `{}`
+/// is the paper's setting (Kaiser, τ = 3, α = 8.93, T = √2·h).
 struct ResampleOptions {
     ResampleFilter filter = ResampleFilter::Kaiser;
     /// @brief The BCC spacing over the Cartesian one, T = scale·h, in [1/8, 8]: √2 (the default,
     /// the paper's optimal density) or e.g. 1 (primary samples where the Cartesian ones are, and
     /// secondary ones at the cube centres: twice the samples). resampleToCartesian makes
-    /// h = T/scale.
+    /// h = T/scale. Outside [1/8, 8] (or NaN) the resamplers throw openvdb::ValueError.
     double scale = kOptimalBccScale;
     /// @brief The output's spacing in world units (T for resampleToBcc, h for
-    /// resampleToCartesian); when positive it sets the scale (T/h) instead of @c scale.
+    /// resampleToCartesian); when positive it sets the scale (T/h) instead of @c scale, which
+    /// must then lie in [1/8, 8] too. 0 (the default) uses @c scale; negative or NaN:
+    /// openvdb::ValueError.
     double spacing = 0.0;
     /// @brief Kaiser window radius τ, in units of the input's sample spacing: the kernel is
     /// non-zero for |d| < τ on each axis.
@@ -87,7 +109,8 @@ struct ResampleOptions {
     /// πα, multiplies the root). Both readings come from Theußl's notation and the cited
     /// paper's abstract; its own equations were not available to check.
     double kaiserRadius = 3.0;
-    /// Kaiser window shape parameter α (> 0).
+    /// Kaiser window shape parameter α (> 0, finite). The radius and α are checked only for the
+    /// Kaiser filter.
     double kaiserAlpha = 8.93;
     /// @brief Integer-valued input: round each output to the nearest integer and clamp it to
     /// the input's range of active values, so that the outputs are integers too and the
@@ -103,7 +126,9 @@ struct ResampleOptions {
     /// inverse of bccBoxForCartesianBox is ambiguous: 119 and 120 voxels both give 84 samples).
     /// Ignored when empty or when clipToBox is false.
     openvdb::CoordBBox cartesianBox;
-    /// Run on several threads (TBB). The result does not depend on the thread count.
+    /// Run on several threads (TBB). The result does not depend on the thread count. When false
+    /// the resampler's own loops run on the calling thread; a level-set output's final
+    /// signedFloodFill is OpenVDB's, threaded either way.
     bool threaded = true;
     /// Progress and cancellation (Interrupt.h); null for none. Called from the worker threads.
     /// Interrupted, a resampling throws InterruptedError and frees every leaf it made.
@@ -120,6 +145,8 @@ struct ResampleOptions {
 /// Computed in exact integer arithmetic.
 /// With @a scale s = T/h other than √2: `(floor(X/s), floor(Y/s), floor(2Z/s))` (64³ at s = 1:
 /// 64×64×128).
+/// @throw openvdb::ValueError for a scale outside [1/8, 8]. (Pure: thread-safe, as are the two
+///        box functions below, which throw alike.)
 openvdb::Coord bccDimensions(const openvdb::Coord& cartesianDim, double scale = kOptimalBccScale);
 
 /// @brief The BCC index boxes that resampleToBcc fills for a Cartesian index box [a, b]
@@ -163,11 +190,19 @@ openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box, double scale = kOpti
 /// Cost: separable per lattice (x, y, then z passes over leaf-sized blocks of 8³ output
 /// samples with precomputed 1D weight tables), parallel over output leaves.
 ///
+/// The output volume is named after the input grid (or "bcc" if it has none); both lattices
+/// take the input's background. An input without active voxels gives an empty volume.
+/// Progress: the primary lattice to 50%, the secondary to 95%.
+///
 /// @param input  a grid with a uniform, axis-aligned linear transform (voxel size h)
+/// @param options  filter, spacing, clipping, threads, interrupter (ResampleOptions)
 /// @throw openvdb::ValueError for other transforms or invalid options (kaiserRadius outside
-///        [1, 8], non-positive α), or an output that would not fit in memory
-///        (the plan's estimate, estimateResampleToBccBytes, checked by checkAllocation in
-///        MemoryBudget.h before any output leaf is allocated)
+///        [1, 8], non-positive α, a scale outside [1/8, 8], a negative spacing), or an output
+///        that would not fit in memory (the plan's estimate, estimateResampleToBccBytes, checked
+///        by checkAllocation in MemoryBudget.h before any output leaf is allocated)
+/// @throw InterruptedError when options.interrupter asks to stop (every leaf made is freed)
+/// @note Thread-safe: concurrent calls on the same const input are fine. Runs in parallel over
+///       output leaves (TBB) unless options.threaded is false.
 template <typename TreeT>
 BccGrid<TreeT> resampleToBcc(
     const openvdb::Grid<TreeT>& input, const ResampleOptions& options = {});
@@ -179,15 +214,19 @@ BccGrid<TreeT> resampleToBcc(
 /// (Kaiser: |d| < τ·T per axis on either lattice; linear: a vertex of the containing
 /// tetrahedron; nearest: the nearest sample), and (with clipToBox) that lie in
 /// options.cartesianBox or else cartesianBoxForBccBox(the input's active index boxes). See
-/// ResampleFilter for the reconstructions. Other conventions, and refusals, as for
-/// resampleToBcc (estimateResampleToCartesianBytes).
+/// ResampleFilter for the reconstructions. The output grid is named after the volume and takes
+/// the primary grid's background, class and metadata. Other conventions, refusals (here the
+/// primary grid's transform must be uniform, axis-aligned and linear; the estimate is
+/// estimateResampleToCartesianBytes), InterruptedError and thread-safety as for resampleToBcc.
+/// Progress: the output leaves from 5% to 95%.
 template <typename TreeT>
 typename openvdb::Grid<TreeT>::Ptr resampleToCartesian(
     const BccGrid<TreeT>& input, const ResampleOptions& options = {});
 
-/// Every filter, in the order of the enum.
+/// Every filter, in the order of the enum. (These four name functions are thread-safe and never
+/// throw.)
 const std::vector<ResampleFilter>& allResampleFilters();
-/// Command-line name: "nearest", "linear", "kaiser".
+/// Command-line name: "nearest", "linear", "kaiser" ("?" for a value outside the enum).
 const char* resampleFilterName(ResampleFilter f);
 /// Parse a command-line name; false for an unknown one (the caller says what it accepts:
 /// resampleFilterNames()).
@@ -200,8 +239,11 @@ std::string resampleFilterNames();
 /// region, clipped as the output is), each counted as a leaf under the internal nodes they
 /// need (TreeMemory.h), their pointers and weight tables, and each worker thread's scratch.
 /// resampleToBcc computes the same plan once and checks this figure before it allocates.
+/// Computing it walks the input's active leaves and tiles (no output is allocated); the worker
+/// scratch counted depends on the current TBB arena's thread count. Thread-safe.
 /// @return bytes; 0 for an input without active voxels
-/// @throw openvdb::ValueError for invalid options, as resampleToBcc
+/// @throw openvdb::ValueError for invalid options or transforms, as resampleToBcc (never for
+///        memory: this is the figure that is checked)
 template <typename TreeT>
 std::uint64_t estimateResampleToBccBytes(
     const openvdb::Grid<TreeT>& input, const ResampleOptions& options = {});
@@ -216,6 +258,7 @@ std::uint64_t estimateResampleToCartesianBytes(
 /// @param d       offset in sample spacings
 /// @param radius  window radius τ (k = 0 for |d| ≥ τ)
 /// @param alpha   window shape α
+/// @return the weight (dimensionless). Pure: thread-safe, never throws.
 double kaiserWindowedSinc(double d, double radius, double alpha);
 
 extern template BccGrid<openvdb::FloatTree> resampleToBcc<openvdb::FloatTree>(
