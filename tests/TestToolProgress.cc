@@ -15,8 +15,11 @@
 #include <chrono>
 #include <csignal>
 #include <cstdlib>
+#include <cstring>
 #include <string>
 #include <vector>
+
+extern char** environ;
 
 using namespace bccvdb;
 
@@ -33,19 +36,29 @@ TerminalRun runOnTerminal(const testutil::TempDir& dir, const std::vector<std::s
     const std::string& interruptAfter = {})
 {
     TerminalRun run;
+    // Everything the child needs is made before fork(): this process has other threads, so the
+    // child may only call async-signal-safe functions (chdir, execve) until it has exec'd.
+    std::string tool = BCCVDB_TOOL;
+    std::vector<std::string> words = args;
+    std::vector<char*> argv;
+    argv.push_back(tool.data());
+    for (std::string& a : words) argv.push_back(a.data());
+    argv.push_back(nullptr);
+    std::vector<std::string> env;
+    for (char** e = environ; *e; ++e) {
+        if (std::strncmp(*e, "BCCVDB_PROGRESS_DELAY=", 22) != 0) env.emplace_back(*e);
+    }
+    env.emplace_back("BCCVDB_PROGRESS_DELAY=0"); // draw from the first poll on
+    std::vector<char*> envp;
+    for (std::string& e : env) envp.push_back(e.data());
+    envp.push_back(nullptr);
+    const std::string folder = dir.path.string();
     int master = -1;
     const pid_t pid = ::forkpty(&master, nullptr, nullptr, nullptr);
     if (pid < 0) return run;
     if (pid == 0) {
-        if (::chdir(dir.path.c_str()) != 0) _exit(127);
-        ::setenv("BCCVDB_PROGRESS_DELAY", "0", 1); // draw from the first poll on
-        std::vector<char*> argv;
-        std::string tool = BCCVDB_TOOL;
-        argv.push_back(tool.data());
-        std::vector<std::string> copy = args;
-        for (std::string& a : copy) argv.push_back(a.data());
-        argv.push_back(nullptr);
-        ::execv(tool.c_str(), argv.data());
+        if (::chdir(folder.c_str()) != 0) _exit(127);
+        ::execve(tool.c_str(), argv.data(), envp.data());
         _exit(127);
     }
     bool typed = false;
