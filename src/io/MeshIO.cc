@@ -136,6 +136,14 @@ void validateMesh(
     }
 }
 
+/// Corner @a c of a face of @a corners corners in the file's order: PLY, OBJ and STL expect
+/// counter-clockwise faces seen from outside, bccvdb's meshes are clockwise (as volumeToMesh's),
+/// so a file gets (0, 2, 1) and (0, 3, 2, 1); reading reverses it back (reverseWinding).
+inline int fileCorner(int corners, int c)
+{
+    return c == 0 ? 0 : corners - c;
+}
+
 void writePly(ByteSink& out, const PolygonMesh& mesh, const std::vector<Vec3s>& normals,
     bool binary, const std::string& path)
 {
@@ -177,11 +185,11 @@ void writePly(ByteSink& out, const PolygonMesh& mesh, const std::vector<Vec3s>& 
         if (binary) {
             out.u8(std::uint8_t(corners));
             for (int c = 0; c < corners; ++c)
-                out.u32(f[c]);
+                out.u32(f[fileCorner(corners, c)]);
         } else {
             out.integer(std::uint64_t(corners), ' ');
             for (int c = 0; c < corners; ++c)
-                out.integer(f[c], c + 1 < corners ? ' ' : '\n');
+                out.integer(f[fileCorner(corners, c)], c + 1 < corners ? ' ' : '\n');
         }
     };
     for (const auto& t : mesh.triangles)
@@ -209,7 +217,7 @@ void writeObj(ByteSink& out, const PolygonMesh& mesh, const std::vector<Vec3s>& 
     auto face = [&](const auto& f, int corners) {
         out.text("f ");
         for (int c = 0; c < corners; ++c) {
-            const std::uint64_t i = std::uint64_t(f[c]) + 1; // OBJ counts from 1
+            const std::uint64_t i = std::uint64_t(f[fileCorner(corners, c)]) + 1; // OBJ counts from 1
             if (withNormals) {
                 out.integer(i, '/');
                 out.text("/");
@@ -257,10 +265,10 @@ void writeStl(ByteSink& out, const PolygonMesh& mesh, const std::string& path)
         out.u16(0);
     };
     for (const auto& t : mesh.triangles)
-        tri(t[0], t[1], t[2]);
+        tri(t[0], t[2], t[1]); // the file's winding (fileCorner)
     for (const auto& q : mesh.quads) {
-        tri(q[0], q[1], q[2]);
-        tri(q[0], q[2], q[3]);
+        tri(q[0], q[3], q[2]); // the quad (0, 3, 2, 1) split as (0, 1, 2) and (0, 2, 3)
+        tri(q[0], q[2], q[1]);
     }
 }
 
@@ -946,11 +954,8 @@ void writeMesh(const std::string& path, const PolygonMesh& meshIn, MeshFormat fo
     validateMesh(path, meshIn, normals);
     Progress progress(interrupter, ("writing " + path).c_str());
     progress.beginStage(0.0, 1.0, formatRow(format).expectedBytes(meshIn, !normals.empty()));
-    PolygonMesh mesh;
-    mesh.triangles = meshIn.triangles;
-    mesh.quads = meshIn.quads;
-    reverseWinding(mesh);
-    mesh.points = meshIn.points;
+    // The writers reverse the winding as they go (fileCorner), so the mesh is not copied.
+    const PolygonMesh& mesh = meshIn;
     AtomicFile file(path, inputs);
     ByteSink out(file, progress);
     formatRow(format).write(out, mesh, normals, path);
