@@ -288,3 +288,26 @@ TEST(MeshIO, WriteRefusesInconsistentMeshes)
     EXPECT_CONTAINS(e, "quad 2 refers to point 99");
     EXPECT_FALSE(fs::exists(p));
 }
+
+TEST(MeshIO, AFileOfNeitherReadableFormatIsRefused)
+{
+    bccvdb::testutil::TempDir dir("meshio-neither");
+    PolygonMesh m;
+    m.points = {Vec3s(0, 0, 0), Vec3s(1, 0, 0), Vec3s(0, 1, 0)};
+    m.triangles = {openvdb::Vec3I(0, 1, 2)};
+    const std::string stl = dir.file("m.stl");
+    writeMesh(stl, m);
+    EXPECT_THROW(readMesh(stl), openvdb::IoError) << "a binary STL is no OBJ";
+    const std::string text = dir.file("notes.obj");
+    bccvdb::testutil::writeText(text, "hello world\nthis is no mesh\n");
+    try {
+        readMesh(text);
+        ADD_FAILURE() << "a text without OBJ statements was read as a mesh";
+    } catch (const openvdb::IoError& e) {
+        EXPECT_NE(std::string(e.what()).find("neither PLY nor OBJ"), std::string::npos) << e.what();
+    }
+    // An OBJ of comments alone is an empty mesh, as before.
+    const std::string comments = dir.file("empty.obj");
+    bccvdb::testutil::writeText(comments, "# nothing here\n\n");
+    EXPECT_TRUE(readMesh(comments).empty());
+}

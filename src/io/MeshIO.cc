@@ -759,6 +759,12 @@ PolygonMesh readObj(const std::string& path, const std::string& data, std::vecto
     std::vector<openvdb::Index> corners;
     size_t pos = 0;
     int lineNo = 0;
+    // A file that is neither PLY nor OBJ (an STL, an image, ...) has content but no statement of
+    // OBJ's: refused, rather than read as an empty mesh.
+    static const char* const kObjStatements[] = {"v", "vn", "vt", "vp", "f", "l", "p", "o", "g", "s",
+        "usemtl", "mtllib", "cstype", "deg", "curv", "surf", "parm", "end", "lod"};
+    int firstContentLine = 0;
+    bool anyStatement = false;
     while (pos < data.size()) {
         size_t eol = data.find('\n', pos);
         if (eol == std::string::npos) eol = data.size();
@@ -781,6 +787,8 @@ PolygonMesh readObj(const std::string& path, const std::string& data, std::vecto
             i = j;
         }
         if (tok.empty() || tok[0][0] == '#') continue;
+        if (!firstContentLine) firstContentLine = lineNo;
+        for (const char* k : kObjStatements) anyStatement = anyStatement || tok[0] == k;
         auto number = [&](std::string_view s) {
             float v = 0.0f;
             const char* b = s.data();
@@ -833,6 +841,10 @@ PolygonMesh readObj(const std::string& path, const std::string& data, std::vecto
             addFace(mesh, corners);
         }
         // vt, l, o, g, s, usemtl, mtllib and the rest carry nothing a PolygonMesh holds.
+    }
+    if (firstContentLine && !anyStatement) {
+        bad(path, "it is neither PLY nor OBJ (no OBJ statement from line " + std::to_string(firstContentLine) +
+                      " on; STL is written, not read)");
     }
     if (normals) {
         normals->clear();
