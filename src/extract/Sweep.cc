@@ -27,26 +27,27 @@ struct Histogram {
     }
 };
 
+/// The steps of one sweep over the candidate blocks of a volume.
 template<typename TreeT>
-SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Method method,
-    const std::vector<double>& isos, const ExtractionOptions& options)
-{
-    for (size_t i = 0; i < isos.size(); ++i) {
-        if (!std::isfinite(isos[i]) || (i > 0 && !(isos[i] > isos[i - 1]))) {
-            OPENVDB_THROW(openvdb::ValueError, "sweep isovalues must be finite and strictly increasing");
-        }
-    }
-    const MethodCells& mc = methodCells(method);
-    const std::vector<PreparedCell> cells = prepareCells(mc);
+struct IsovalueSweep {
     using Accessor = typename BlockScan<TreeT>::Accessor;
-    const size_t K = isos.size();
-    // First isovalue index strictly above v: the isovalues for which a vertex of value v is
-    // "above" (value >= iso) end there.
-    auto firstAbove = [&](double v) {
-        return size_t(std::upper_bound(isos.begin(), isos.end(), v) - isos.begin());
-    };
+    const TreeT& primaryTree;
+    const TreeT* secondaryTree;
+    const std::vector<double>& isos;
+    const std::vector<PreparedCell>& cells;
+    Boundary boundary;
 
-    auto body = [&](const BlockScan<TreeT>& scan, const tbb::blocked_range<size_t>& range, Histogram h) {
+    /// First isovalue index strictly above @a v: the isovalues for which a vertex of value v is
+    /// "above" (value >= iso) end there.
+    size_t firstAbove(double v) const
+    {
+        return size_t(std::upper_bound(isos.begin(), isos.end(), v) - isos.begin());
+    }
+
+    /// The blocks of @a range: each whose value range meets an isovalue is gathered into a
+    /// window, and each of its cells adds its case intervals (addCell).
+    Histogram sweepBlocks(const BlockScan<TreeT>& scan, const tbb::blocked_range<size_t>& range, Histogram h) const
+    {
         std::vector<float> values(2 * kWinVoxels);
         std::vector<std::uint8_t> active(2 * kWinVoxels);
         std::vector<std::uint32_t> bins(2 * kWinVoxels);
@@ -60,97 +61,80 @@ SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Meth
             // A vertex of value v is below isovalue k exactly when k >= firstAbove(v): one
             // search per sample of the window instead of two per case interval of every cell.
             for (size_t w = 0; w < values.size(); ++w) bins[w] = std::uint32_t(firstAbove(values[w]));
-            std::pair<std::uint32_t, unsigned> sorted[9];
             for (int x = 0; x < kBlock; ++x) {
                 for (int y = 0; y < kBlock; ++y) {
                     for (int z = 0; z < kBlock; ++z) {
                         const int shift = windowIndex(x, y, z) - windowIndex(0, 0, 0);
-                        for (const PreparedCell& cell : cells) {
-                            const int nv = int(cell.window.size());
-                            int anyActive = 0, allActive = 1, allPrimaryActive = 1;
-                            std::uint32_t binLo = std::numeric_limits<std::uint32_t>::max(), binHi = 0;
-                            for (int i = 0; i < nv; ++i) {
-                                const int w = cell.window[i] + shift;
-                                sorted[i] = {bins[w], 1u << i};
-                                binLo = std::min(binLo, bins[w]);
-                                binHi = std::max(binHi, bins[w]);
-                                anyActive |= active[w];
-                                allActive &= active[w];
-                                if (cell.vertices[i].lattice == Lattice::Primary) allPrimaryActive &= active[w];
-                            }
-                            if (!cellIsMeshed(options.boundary, anyActive, allActive, allPrimaryActive)) continue;
-                            ++h.visited;
-                            // All vertices on one side of every isovalue: no case but 0 or full.
-                            // (A centre vertex, the mean, lies between them.)
-                            if (binLo == binHi) continue;
-                            int n = nv;
-                            if (cell.centre) {
-                                // The same mean as the extractor computes, so both agree exactly.
-                                double sum = 0.0;
-                                for (int i = 0; i < nv; ++i) sum += values[cell.window[i] + shift];
-                                sorted[n++] = {std::uint32_t(firstAbove(sum / nv)), 1u << nv};
-                            }
-                            for (int i = 1; i < n; ++i) { // insertion sort: n <= 9
-                                const auto key = sorted[i];
-                                int j = i - 1;
-                                for (; j >= 0 && sorted[j].first > key.first; --j) sorted[j + 1] = sorted[j];
-                                sorted[j + 1] = key;
-                            }
-                            const unsigned fullReal = (1u << nv) - 1;
-                            unsigned caseIndex = 0;
-                            const CaseTable& table = *cell.table;
-                            for (int j = 0; j + 1 < n; ++j) {
-                                caseIndex |= sorted[j].second;
-                                // Case caseIndex holds for isovalue indices [k0, k1): vertices
-                                // of equal bins change sides together, so their order is moot.
-                                const size_t k0 = sorted[j].first;
-                                const size_t k1 = sorted[j + 1].first;
-                                if (k0 >= k1) continue;
-                                const unsigned real = caseIndex & fullReal;
-                                if (real == 0 || real == fullReal) continue;
-                                const int tris = table.triangleCount(int(caseIndex));
-                                h.cells[k0] += 1;
-                                h.cells[k1] -= 1;
-                                h.triangles[k0] += tris;
-                                h.triangles[k1] -= tris;
-                            }
-                        }
+                        for (const PreparedCell& cell : cells) addCell(cell, shift, values, active, bins, h);
                     }
                 }
             }
         }
         return h;
-    };
-
-    Histogram total(K);
-    std::uint64_t blocks = 0;
-    std::uint64_t& passes = cellPassCounter(); // the caller's, whichever thread runs the pass
-    auto run = [&] {
-        // Every pass, the scan's included, runs in the caller's arena.
-        const std::string what = "sweeping " + std::to_string(K) + " isovalues with " + methodName(method);
-        Progress progress(options.interrupter, what.c_str());
-        const BlockScan<TreeT> scan(primaryTree, secondaryTree, nullptr, what, progress, 0.0, 0.1);
-        blocks = scan.size();
-        ++passes;
-        progress.beginStage(0.1, 1.0, scan.size());
-        total = tbb::parallel_reduce(tbb::blocked_range<size_t>(0, scan.size(), 4), Histogram(K),
-            [&](const tbb::blocked_range<size_t>& range, Histogram h) {
-                h = body(scan, range, std::move(h));
-                progress.advance(range.size());
-                return h;
-            },
-            [](Histogram a, const Histogram& b) {
-                a.join(b);
-                return a;
-            });
-    };
-    if (options.threads > 0) {
-        tbb::task_arena arena(options.threads);
-        arena.execute(run);
-    } else {
-        run();
     }
 
+    /// One cell of the window at @a shift: if the boundary rule meshes it, the isovalue
+    /// intervals over which its case is constant, each adding the case's cells and triangles to
+    /// the difference arrays.
+    void addCell(const PreparedCell& cell, int shift, const std::vector<float>& values,
+        const std::vector<std::uint8_t>& active, const std::vector<std::uint32_t>& bins, Histogram& h) const
+    {
+        std::pair<std::uint32_t, unsigned> sorted[9];
+        const int nv = int(cell.window.size());
+        int anyActive = 0, allActive = 1, allPrimaryActive = 1;
+        std::uint32_t binLo = std::numeric_limits<std::uint32_t>::max(), binHi = 0;
+        for (int i = 0; i < nv; ++i) {
+            const int w = cell.window[i] + shift;
+            sorted[i] = {bins[w], 1u << i};
+            binLo = std::min(binLo, bins[w]);
+            binHi = std::max(binHi, bins[w]);
+            anyActive |= active[w];
+            allActive &= active[w];
+            if (cell.vertices[i].lattice == Lattice::Primary) allPrimaryActive &= active[w];
+        }
+        if (!cellIsMeshed(boundary, anyActive, allActive, allPrimaryActive)) return;
+        ++h.visited;
+        // All vertices on one side of every isovalue: no case but 0 or full.
+        // (A centre vertex, the mean, lies between them.)
+        if (binLo == binHi) return;
+        int n = nv;
+        if (cell.centre) {
+            // The same mean as the extractor computes, so both agree exactly.
+            double sum = 0.0;
+            for (int i = 0; i < nv; ++i) sum += values[cell.window[i] + shift];
+            sorted[n++] = {std::uint32_t(firstAbove(sum / nv)), 1u << nv};
+        }
+        for (int i = 1; i < n; ++i) { // insertion sort: n <= 9
+            const auto key = sorted[i];
+            int j = i - 1;
+            for (; j >= 0 && sorted[j].first > key.first; --j) sorted[j + 1] = sorted[j];
+            sorted[j + 1] = key;
+        }
+        const unsigned fullReal = (1u << nv) - 1;
+        unsigned caseIndex = 0;
+        const CaseTable& table = *cell.table;
+        for (int j = 0; j + 1 < n; ++j) {
+            caseIndex |= sorted[j].second;
+            // Case caseIndex holds for isovalue indices [k0, k1): vertices of equal bins change
+            // sides together, so their order is moot.
+            const size_t k0 = sorted[j].first;
+            const size_t k1 = sorted[j + 1].first;
+            if (k0 >= k1) continue;
+            const unsigned real = caseIndex & fullReal;
+            if (real == 0 || real == fullReal) continue;
+            const int tris = table.triangleCount(int(caseIndex));
+            h.cells[k0] += 1;
+            h.cells[k1] -= 1;
+            h.triangles[k0] += tris;
+            h.triangles[k1] -= tris;
+        }
+    }
+};
+
+/// The counts at every isovalue: prefix sums of the difference arrays.
+SweepCounts countsFrom(const Histogram& total, Method method, const std::vector<double>& isos, std::uint64_t blocks)
+{
+    const size_t K = isos.size();
     SweepCounts out;
     out.method = method;
     out.isovalues = isos;
@@ -167,6 +151,49 @@ SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Meth
     out.blocks = blocks;
     out.blocksVisited = total.blocksVisited;
     return out;
+}
+
+template<typename TreeT>
+SweepCounts sweepImpl(const TreeT& primaryTree, const TreeT* secondaryTree, Method method,
+    const std::vector<double>& isos, const ExtractionOptions& options)
+{
+    for (size_t i = 0; i < isos.size(); ++i) {
+        if (!std::isfinite(isos[i]) || (i > 0 && !(isos[i] > isos[i - 1]))) {
+            OPENVDB_THROW(openvdb::ValueError, "sweep isovalues must be finite and strictly increasing");
+        }
+    }
+    const std::vector<PreparedCell> cells = prepareCells(methodCells(method));
+    const IsovalueSweep<TreeT> sweep{primaryTree, secondaryTree, isos, cells, options.boundary};
+    const size_t K = isos.size();
+    Histogram total(K);
+    std::uint64_t blocks = 0;
+    std::uint64_t& passes = cellPassCounter(); // the caller's, whichever thread runs the pass
+    auto run = [&] {
+        // Every pass, the scan's included, runs in the caller's arena.
+        const std::string what = "sweeping " + std::to_string(K) + " isovalues with " + methodName(method);
+        Progress progress(options.interrupter, what.c_str());
+        const BlockScan<TreeT> scan(primaryTree, secondaryTree, nullptr, what, progress, 0.0, 0.1);
+        blocks = scan.size();
+        ++passes;
+        progress.beginStage(0.1, 1.0, scan.size());
+        total = tbb::parallel_reduce(tbb::blocked_range<size_t>(0, scan.size(), 4), Histogram(K),
+            [&](const tbb::blocked_range<size_t>& range, Histogram h) {
+                h = sweep.sweepBlocks(scan, range, std::move(h));
+                progress.advance(range.size());
+                return h;
+            },
+            [](Histogram a, const Histogram& b) {
+                a.join(b);
+                return a;
+            });
+    };
+    if (options.threads > 0) {
+        tbb::task_arena arena(options.threads);
+        arena.execute(run);
+    } else {
+        run();
+    }
+    return countsFrom(total, method, isos, blocks);
 }
 
 } // namespace
