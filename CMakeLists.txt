@@ -37,11 +37,12 @@ endif()
 # The library is built in layers (README, Layout), one static library per folder of src/ and of
 # include/bccvdb/, each linking only the layers below it:
 #
-#   core      lattice, BccGrid, methods and case tables, vocabularies, memory budget, synthetic volumes
+#   core      lattice, BccGrid, methods and case tables, vocabularies, memory budget, synthetic
+#             volumes, the interrupter
 #   io        .vdb pairs, raw volumes, meshes, atomic files          (core)
 #   resample  Cartesian <-> BCC                                      (core)
 #   extract   extraction, sweeps, cell blocks                        (core)
-#   analysis  mesh topology and error, OpenVDB's volumeToMesh        (core)
+#   analysis  mesh topology and error, OpenVDB's volumeToMesh, the measurement harness (core)
 #   experiment the paper's tables and the Section 8 report            (all of the above)
 #
 # A layer compiles against a staged include folder that holds its own headers and, through its
