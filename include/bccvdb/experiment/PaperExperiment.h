@@ -20,8 +20,10 @@ namespace bccvdb {
 /// @brief How the edge of the sampled box is treated in the experiment.
 enum class BoundaryConvention {
     Open,   ///< only cells whose vertices are all inside the box, on both lattices
-    Closed, ///< beyond the box is background 0 on both lattices (cells with an inside vertex)
-    Paper,  ///< BCC closed by one extra layer of zero secondary samples; Cartesian left open
+    Closed, ///< beyond the box, both lattices read the trees' background (0 for the shipped
+            ///< volumes and the generators); cells with at least one inside vertex are meshed
+    Paper,  ///< BCC closed by one extra layer of secondary samples reading the background (the
+            ///< paper's zeros); Cartesian left open
 };
 /// Every convention, in the order above; their names are "open", "closed", "paper".
 const std::vector<BoundaryConvention>& allConventions();
