@@ -31,6 +31,7 @@
 #include <filesystem>
 #include <iomanip>
 #include <iostream>
+#include <limits>
 #include <sstream>
 
 namespace fs = std::filesystem;
@@ -304,35 +305,50 @@ std::string alternatives(const std::vector<std::string>& names)
 }
 
 
-std::vector<OptionSpec> spacingSpecs(bool toBcc)
+std::vector<OptionSpec> resampleSpecs(bool toBcc)
 {
-    auto scaleCheck = [](const std::string& text) {
+    // The whole text a number, and the number within [lo, hi].
+    auto numberIn = [](const std::string& text, double lo, double hi) {
         char* end = nullptr;
         const double s = std::strtod(text.c_str(), &end);
-        if (end == text.c_str() || *end != '\0' || !(s >= 0.125 && s <= 8.0)) {
-            throw UsageError("must be a number in [0.125, 8], got '" + text + "'");
-        }
+        return end != text.c_str() && *end == '\0' && s >= lo && s <= hi;
     };
-    auto spacingCheck = [](const std::string& text) {
-        char* end = nullptr;
-        const double s = std::strtod(text.c_str(), &end);
-        if (end == text.c_str() || *end != '\0' || !(s > 0.0) || !std::isfinite(s)) {
-            throw UsageError("must be a positive length, got '" + text + "'");
-        }
-    };
-    return {checkedOption("scale", toBcc ? "T = scale·h: 1.41421356 (√2, the paper's density), 1 (as dense as the grid) (√2)"
-                                         : "h = T/scale (√2)",
-                scaleCheck),
-        checkedOption("spacing", toBcc ? "the BCC spacing T in world units, instead of scale="
-                                       : "the voxel size h in world units, instead of scale=",
-            spacingCheck)};
+    std::ostringstream range;
+    range << "[" << kMinBccScale << ", " << kMaxBccScale << "]";
+    const std::string scaleRange = range.str();
+    return {filterSpec("reconstruction filter"),
+        checkedOption("scale",
+            toBcc ? "T = scale·h: 1.41421356 (√2, the paper's density), 1 (as dense as the grid) (√2)"
+                  : "h = T/scale (√2)",
+            [numberIn, scaleRange](const std::string& text) {
+                if (!numberIn(text, kMinBccScale, kMaxBccScale)) {
+                    throw UsageError("must be a number in " + scaleRange + ", got '" + text + "'");
+                }
+            }),
+        checkedOption("spacing",
+            toBcc ? "the BCC spacing T in world units, instead of scale="
+                  : "the voxel size h in world units, instead of scale=",
+            [numberIn](const std::string& text) {
+                if (!numberIn(text, std::numeric_limits<double>::denorm_min(), std::numeric_limits<double>::max())) {
+                    throw UsageError("must be a positive length, got '" + text + "'");
+                }
+            })};
 }
 
-void spacingOptions(const Action& a, ResampleOptions& options)
+ResampleOptions resampleOptions(const Action& a, const ToolState& state)
 {
+    ResampleOptions options;
+    options.filter = filterOption(a);
     if (a.has("scale") && a.has("spacing")) throw UsageError("-" + a.name + ": give scale= or spacing=, not both");
     if (a.has("scale")) options.scale = a.getDouble("scale", options.scale);
     if (a.has("spacing")) options.spacing = a.getDouble("spacing", 0.0);
+    options.interrupter = state.interrupter;
+    return options;
+}
+
+OptionSpec rawTypeSpec(const std::string& help)
+{
+    return checkedOption("type", help, [](const std::string& t) { parseRawType(t); });
 }
 
 OptionSpec filterSpec(const std::string& help)

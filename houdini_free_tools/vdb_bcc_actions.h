@@ -99,9 +99,13 @@ std::vector<BoundaryConvention> conventionsOption(const Action& action); ///< bo
 
 /// Option declarations with the library's names as their choices.
 OptionSpec filterSpec(const std::string& help);
-/// scale= and spacing= of -tobcc (T = scale·h) or -tocart (h = T/scale), and the options they set.
-std::vector<OptionSpec> spacingSpecs(bool toBcc);
-void spacingOptions(const Action& action, ResampleOptions& options);
+/// type= of a raw file, checked by the raw reader's own parser.
+OptionSpec rawTypeSpec(const std::string& help);
+/// filter=, scale= and spacing= of -tobcc (T = scale·h) or -tocart (h = T/scale).
+std::vector<OptionSpec> resampleSpecs(bool toBcc);
+/// The resampling @a action asks for (filter=, and scale= or spacing= where it takes them), with
+/// @a state's interrupter.
+ResampleOptions resampleOptions(const Action& action, const ToolState& state);
 std::vector<std::string> methodNames();
 std::vector<std::string> filterNames();
 std::vector<std::string> boundaryNames();

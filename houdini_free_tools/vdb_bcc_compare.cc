@@ -193,9 +193,7 @@ namespace {
 /// Step 1: give the volume both lattices, resampling the one it lacks.
 void ensureBothLattices(ToolVolume& v, const Action& a, const ToolState& state)
 {
-    ResampleOptions ropt;
-    ropt.filter = filterOption(a);
-    ropt.interrupter = state.interrupter;
+    const ResampleOptions ropt = resampleOptions(a, state);
     const std::string filter = resampleFilterName(ropt.filter);
     if (!v.bcc) {
         const auto t0 = Clock::now();

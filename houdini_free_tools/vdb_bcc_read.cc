@@ -94,13 +94,11 @@ void actionRead(const Action& a, ToolState& state)
     state.volumes.push_back(std::move(v));
 }
 
-void checkRawType(const std::string& t) { parseRawType(t); }
-
 const ActionRegistration registration{10,
     {"read", "read a .vdb (every BCC volume and scalar grid) or a .raw volume",
         {checkedOption("dims", "X,Y,Z of a raw file (default: from a name like neghip_64x64x64_uint8.raw)",
              [](const std::string& t) { parseRawDims(t); }),
-            checkedOption("type", "uint8 | uint16 | float32 of a raw file", checkRawType),
+            rawTypeSpec("uint8 | uint16 | float32 of a raw file"),
             choiceOption("lattice", "cartesian | bcc (raw in the Eq. 7 layout) (cartesian)", {"cartesian", "bcc"}),
             numberOption("spacing", "voxel size h, or BCC spacing T, in world units (1)"),
             {"grid", "read only the volume or grid of this name", {}, {}}},

@@ -16,11 +16,7 @@ void actionToBcc(const Action& a, ToolState& state)
     if (!v.cartesian) throw UsageError("-tobcc: the current volume has no Cartesian grid");
     const ProgressLabel label(state, v.name);
     const auto t0 = std::chrono::steady_clock::now();
-    ResampleOptions opt;
-    opt.filter = filterOption(a);
-    spacingOptions(a, opt);
-    opt.interrupter = state.interrupter;
-    resampleVolumeToBcc(v, opt);
+    resampleVolumeToBcc(v, resampleOptions(a, state));
     std::cout << "tobcc " << v.name << ": " << dimsText(v.cartesian->evalActiveVoxelBoundingBox())
               << " -> " << bccDimsText(*v.bcc) << " (T = " << v.bcc->spacing() << ", " << v.bccSource << ", "
               << std::fixed
@@ -29,11 +25,7 @@ void actionToBcc(const Action& a, ToolState& state)
 
 const ActionRegistration registration{50,
     {"tobcc", "resample the current Cartesian grid to BCC (T = √2·h, or scale=, spacing=)",
-        [] {
-            std::vector<OptionSpec> o = {filterSpec("reconstruction filter")};
-            for (OptionSpec& s : spacingSpecs(true)) o.push_back(std::move(s));
-            return o;
-        }(), false},
+        resampleSpecs(true), false},
     actionToBcc};
 
 } // namespace

@@ -16,11 +16,7 @@ void actionToCart(const Action& a, ToolState& state)
     if (!v.bcc) throw UsageError("-tocart: the current volume has no BCC samples");
     const ProgressLabel label(state, v.name);
     const auto t0 = std::chrono::steady_clock::now();
-    ResampleOptions opt;
-    opt.filter = filterOption(a);
-    spacingOptions(a, opt);
-    opt.interrupter = state.interrupter;
-    resampleVolumeToCartesian(v, opt);
+    resampleVolumeToCartesian(v, resampleOptions(a, state));
     std::cout << "tocart " << v.name << ": " << bccDimsText(*v.bcc) << " -> "
               << dimsText(v.cartesian->evalActiveVoxelBoundingBox()) << " (h = " << v.cartesian->voxelSize().x() << ", "
               << std::fixed
@@ -29,11 +25,7 @@ void actionToCart(const Action& a, ToolState& state)
 
 const ActionRegistration registration{60,
     {"tocart", "resample the current BCC volume to a Cartesian grid (h = T/√2, or scale=, spacing=)",
-        [] {
-            std::vector<OptionSpec> o = {filterSpec("reconstruction filter")};
-            for (OptionSpec& s : spacingSpecs(false)) o.push_back(std::move(s));
-            return o;
-        }(), false},
+        resampleSpecs(false), false},
     actionToCart};
 
 } // namespace

@@ -76,11 +76,9 @@ void actionWrite(const Action& a, ToolState& state)
     throw UsageError("-write: cannot tell the format of '" + path + "' (.vdb, .raw, .ply, .obj, .stl)");
 }
 
-void checkRawType(const std::string& t) { parseRawType(t); }
-
 const ActionRegistration registration{20,
     {"write", "write volumes (.vdb, .raw) or the last mesh (.ply, .obj, .stl)",
-        {checkedOption("type", "raw sample type uint8 | uint16 | float32", checkRawType),
+        {rawTypeSpec("raw sample type uint8 | uint16 | float32"),
             choiceOption("lattice", ".vdb: both | bcc | cartesian (both); .raw: bcc | cartesian", latticeNames()),
             choiceOption("format", "ply: binary | ascii (binary)", {"binary", "ascii"})},
         true},

@@ -651,7 +651,8 @@ private:
         }
     }
 
-    /// One face per item from list property @a list; other properties are read past.
+    /// One face per item from list property @a list; other properties are read past (all of
+    /// them for @a list = -1).
     void readFaces(const PlyElement& e, int list)
     {
         // An element without properties takes no bytes, however many items it claims: do not
@@ -673,23 +674,7 @@ private:
     }
 
     /// Reads past every item of an element the mesh does not use.
-    void skipElement(const PlyElement& e)
-    {
-        // An element without properties takes no bytes, however many items it claims: do not
-        // loop over a count that the file never had to back (an unoptimised build would hang).
-        if (e.props.empty()) return;
-        const std::string what = "element " + e.name;
-        for (std::uint64_t item = 0; item < e.count; ++item) {
-            for (size_t i = 0; i < e.props.size(); ++i) {
-                const PlyProperty& p = e.props[i];
-                if (p.isList) {
-                    skipList(p, what, item);
-                } else {
-                    mBody.read(p.type, what.c_str());
-                }
-            }
-        }
-    }
+    void skipElement(const PlyElement& e) { readFaces(e, -1); }
 
     /// The length of list property @a p of item @a item: a whole number no larger than what
     /// the rest of the file could hold.

@@ -83,11 +83,10 @@ std::int64_t tolerantFloor(double v)
     return std::int64_t(std::floor(v));
 }
 
-/// A ratio of spacings the resampler accepts: finite and in [1/8, 8] (beyond, one lattice is so
-/// much finer than the other that the kernel's taps, or the leaves, explode).
+/// A ratio of spacings the resampler accepts: in [kMinBccScale, kMaxBccScale].
 double checkedScale(double s)
 {
-    if (!(s >= 0.125 && s <= 8.0)) {
+    if (!(s >= kMinBccScale && s <= kMaxBccScale)) {
         std::ostringstream os;
         os << "the BCC spacing must be between h/8 and 8h (scale in [0.125, 8]), got scale " << s;
         OPENVDB_THROW(openvdb::ValueError, os.str());

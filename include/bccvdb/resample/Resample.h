@@ -79,6 +79,9 @@ enum class IntegerValues : std::uint8_t {
 /// The paper's ratio of the BCC spacing to the Cartesian one, T = √2·h: the BCC lattice with
 /// 29% fewer samples that holds the same band-limited signal (Section 2).
 constexpr double kOptimalBccScale = 1.41421356237309504880;
+/// The scales ResampleOptions::scale may take: beyond them one lattice is so much finer than the
+/// other that the kernel's taps, or the leaves, explode.
+constexpr double kMinBccScale = 0.125, kMaxBccScale = 8.0;
 
 /// @brief How resampleToBcc and resampleToCartesian resample. Every field has a default; `{}`
 /// is the paper's setting (Kaiser, τ = 3, α = 8.93, T = √2·h).
