@@ -324,12 +324,17 @@ void runSweeps(const ToolState& state, const std::vector<ExperimentVolume>& vols
     }
 }
 
-ToolVolume& ToolState::current(const std::string& action)
+ToolVolume& ToolState::current(const std::string& action, bool outOfCoreToo)
 {
     if (volumes.empty()) {
         throw UsageError("-" + action + ": there is no volume yet (use -read, -ml or -sphere first)");
     }
-    return volumes.back();
+    ToolVolume& v = volumes.back();
+    if (v.outOfCore && !outOfCoreToo) {
+        throw UsageError("-" + action + ": '" + v.name + "' is read out of core (it does not fit in memory, or "
+                         "outofcore=on): only -mesh ... -write FILE.ply works on it");
+    }
+    return v;
 }
 
 std::vector<std::string> methodNames() { return namesOf(allMethods(), methodName); }

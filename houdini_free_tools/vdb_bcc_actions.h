@@ -9,10 +9,13 @@
 #include <bccvdb/core/PolygonMesh.h>
 #include <bccvdb/experiment/PaperExperiment.h>
 #include <bccvdb/extract/Extract.h>
+#include <bccvdb/io/VdbSlabReader.h>
+#include <bccvdb/outofcore/MeshVdbFile.h>
 #include <bccvdb/resample/Resample.h>
 
 #include <chrono>
 #include <filesystem>
+#include <memory>
 
 #include <optional>
 #include <string>
@@ -34,19 +37,36 @@ struct ToolVolume {
     /// The BCC samples in double precision, when they are (read, or resampled from a double
     /// grid): what -write writes; @c bcc is then their float copy.
     std::optional<BccDoubleGrid> bccDouble;
+    /// A BCC volume too large for memory, left in its file (-read outofcore=): only -mesh,
+    /// and -write of its mesh as PLY, work on it, slab by slab (MeshVdbFile.h).
+    std::shared_ptr<const VdbSlabReader> outOfCore;
+};
+
+/// @brief A mesh of an out-of-core volume, made when -write names its PLY file (the mesh never
+/// is in memory as a whole).
+struct DeferredMesh {
+    std::shared_ptr<const VdbSlabReader> file;
+    std::string volume;
+    double isovalue = 0.0;
+    Method method = Method::MMH;
+    OutOfCoreOptions options;
 };
 
 /// @brief What the actions share: volumes (the last is current), the last mesh, input files.
 struct ToolState {
     std::vector<ToolVolume> volumes;
     std::optional<PolygonMesh> mesh;
+    /// Instead of @c mesh, after -mesh of an out-of-core volume: what -write makes.
+    std::optional<DeferredMesh> deferredMesh;
     /// One unit normal per point of @c mesh (-mesh normals=, -write), or empty for none.
     std::vector<openvdb::Vec3s> normals;
     std::string meshName;
     std::vector<std::string> inputs; ///< files read so far: never overwritten
     /// Given to every long library call: progress bars on a terminal, Ctrl-C (TerminalProgress.h).
     Interrupter* interrupter = nullptr;
-    ToolVolume& current(const std::string& action);
+    /// The current volume. @throw UsageError when there is none, or when it is out of core and
+    /// @a action is not one that works on it (@a outOfCoreToo)
+    ToolVolume& current(const std::string& action, bool outOfCoreToo = false);
 };
 
 // ---------------------------------------------------------------------------------------------

@@ -25,6 +25,13 @@ void printInfo(const ToolVolume& v)
                   << "\n    active " << g.activeVoxelCount() << ", values [" << lo << ", " << hi
                   << "], memory " << g.memUsage() << " bytes\n";
     }
+    if (v.outOfCore) {
+        const VdbSlabReader::Volume& o = v.outOfCore->volume(v.name);
+        std::cout << "  bcc, out of core in " << v.outOfCore->path() << ": leaves " << o.nodes[0].leaves << " primary + "
+                  << o.nodes[1].leaves << " secondary in " << o.bounds[0] << ", class "
+                  << openvdb::GridBase::gridClassToString(o.gridClass) << (o.isDouble ? ", double" : ", float")
+                  << "\n    in memory it would take " << formatBytes(o.wholeBytes) << "\n";
+    }
     if (v.bcc) {
         const auto& g = *v.bcc;
         const auto range = g.valueRange();

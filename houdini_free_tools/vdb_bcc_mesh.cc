@@ -33,34 +33,77 @@ ExtractionResult meshByRegions(const GridT& grid, const openvdb::CoordBBox& doma
     return r;
 }
 
-void actionMesh(const Action& a, ToolState& state)
+/// Like vdb_tool's -ls2mesh and -fog2mesh: a level set's surface is at 0, a fog volume's at
+/// 0.5; any other grid needs the isovalue said.
+double isoOption(const Action& a, const ToolVolume& v, openvdb::GridClass cls)
 {
-    ToolVolume& v = state.current("mesh");
-    const Method m = methodOption(a, v.bcc ? Method::MMH : Method::MC);
-    // Like vdb_tool's -ls2mesh and -fog2mesh: a level set's surface is at 0, a fog volume's at
-    // 0.5; any other grid needs the isovalue said.
-    const bool meshesCartesian = m == Method::MC ? v.cartesian != nullptr : !v.bcc;
-    const openvdb::GridClass cls =
-        meshesCartesian ? v.cartesian->getGridClass() : v.bcc->primary().getGridClass();
     if (!a.has("iso") && cls != openvdb::GRID_LEVEL_SET && cls != openvdb::GRID_FOG_VOLUME) {
         throw UsageError("-mesh: give the isovalue, iso=VALUE ('" + v.name +
                          "' is neither a level set, meshed at 0 by default, nor a fog volume, at 0.5)");
     }
-    const double iso = a.getDouble("iso", cls == openvdb::GRID_LEVEL_SET ? 0.0 : 0.5);
+    return a.getDouble("iso", cls == openvdb::GRID_LEVEL_SET ? 0.0 : 0.5);
+}
+
+/// The extraction options -mesh takes (normals= is read by the caller).
+ExtractionOptions extractionOptions(const Action& a, const ToolState& state)
+{
     ExtractionOptions opt;
     opt.boundary = boundaryOption(a);
     opt.threads = a.getInt("threads", 0);
-    opt.countVisitedCells = true; // reported below
+    opt.countVisitedCells = true; // reported
     opt.interrupter = state.interrupter;
-    const std::string normals = a.get("normals", "gradient");
-    opt.gradientNormals = normals == "gradient";
+    opt.gradientNormals = a.get("normals", "gradient") == "gradient";
     opt.weldSamplePoints = a.get("weld", "on") == "on";
     opt.snap = parseSnap(a.get("snap", "0"), false).front();
+    return opt;
+}
+
+/// -mesh of an out-of-core volume: what -write FILE.ply will make, slab by slab.
+void deferMesh(const Action& a, ToolState& state, const ToolVolume& v, int chunk)
+{
+    const VdbSlabReader::Volume& o = v.outOfCore->volume(v.name);
+    const Method m = methodOption(a, Method::MMH);
+    if (m == Method::MC) {
+        throw UsageError("-mesh: '" + v.name + "' is a BCC volume read out of core; method=mc meshes Cartesian grids");
+    }
+    if (a.get("normals", "gradient") == "mesh") {
+        throw UsageError("-mesh: normals=mesh needs the whole mesh in memory, and '" + v.name +
+                         "' is meshed out of core (use normals=gradient or none)");
+    }
+    DeferredMesh d;
+    d.file = v.outOfCore;
+    d.volume = v.name;
+    d.isovalue = isoOption(a, v, o.gridClass);
+    d.method = m;
+    d.options.extraction = extractionOptions(a, state);
+    d.options.slabWidth = chunk;
+    d.options.inputs = state.inputs;
+    std::ostringstream isoText;
+    isoText << d.isovalue;
+    state.mesh.reset();
+    state.normals.clear();
+    state.meshName = v.name + " " + methodName(m) + " iso=" + isoText.str();
+    state.deferredMesh = std::move(d);
+    std::cout << "mesh " << state.meshName << ": out of core, made slab by slab when -write names a .ply file\n";
+}
+
+void actionMesh(const Action& a, ToolState& state)
+{
+    ToolVolume& v = state.current("mesh", /*outOfCoreToo=*/true);
     const int chunk = a.getInt("chunk", 0);
     if (chunk < 0) {
         throw UsageError("-mesh: chunk=" + std::to_string(chunk) +
                          " must be 0 (the whole volume at once) or a region size of at least 1 anchor");
     }
+    if (v.outOfCore) return deferMesh(a, state, v, chunk);
+    state.deferredMesh.reset();
+    const Method m = methodOption(a, v.bcc ? Method::MMH : Method::MC);
+    const bool meshesCartesian = m == Method::MC ? v.cartesian != nullptr : !v.bcc;
+    const openvdb::GridClass cls =
+        meshesCartesian ? v.cartesian->getGridClass() : v.bcc->primary().getGridClass();
+    const double iso = isoOption(a, v, cls);
+    const ExtractionOptions opt = extractionOptions(a, state);
+    const std::string normals = a.get("normals", "gradient");
     const ProgressLabel label(state, v.name);
     ExtractionResult result;
     const auto t0 = std::chrono::steady_clock::now();
@@ -152,7 +195,8 @@ const ActionRegistration registration{80,
             snapSpec(false),
             integerOption("chunk",
                 "mesh region by region in boxes of N×N×N anchors and merge them into the same mesh, "
-                "bit for bit (docs/regions.md); 0 = the whole volume at once (0)")},
+                "bit for bit (docs/regions.md); 0 = the whole volume at once (0); for a volume read out "
+                "of core, slabs of N anchors along x (0 = chosen from the memory)")},
         false},
     actionMesh};
 

@@ -1,6 +1,7 @@
 // vdb_bcc_read.cc: the -read action (read a .vdb (every BCC volume and scalar grid) or a .raw volume).
 #include "vdb_bcc_actions.h"
 
+#include <bccvdb/core/MemoryBudget.h>
 #include <bccvdb/io/RawIO.h>
 #include <bccvdb/io/VdbIO.h>
 
@@ -15,6 +16,48 @@ namespace tool {
 
 namespace {
 
+/// With outofcore=on, or =auto (the default) when the file's BCC volumes would take more than a
+/// quarter of the memory that may be used: the volumes stay in the file, to be meshed slab by
+/// slab (MeshVdbFile.h). False when the file is read into memory instead.
+bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
+{
+    const std::string mode = a.get("outofcore", "auto");
+    if (mode == "off") return false;
+    std::shared_ptr<const VdbSlabReader> file;
+    try {
+        file = std::make_shared<const VdbSlabReader>(path);
+    } catch (const openvdb::IoError&) {
+        if (mode == "on") throw;
+        return false; // readVdb says what is wrong, or reads what the slab reader cannot
+    }
+    const std::string want = a.get("grid");
+    std::uint64_t whole = 0;
+    std::vector<const VdbSlabReader::Volume*> chosen;
+    for (const VdbSlabReader::Volume& v : file->volumes()) {
+        if (!want.empty() && v.name != want) continue;
+        chosen.push_back(&v);
+        whole = saturatingAdd(whole, v.wholeBytes);
+    }
+    const std::uint64_t room = memoryHeadroomBytes();
+    if (mode == "auto" && (chosen.empty() || whole <= room / 4)) return false;
+    if (chosen.empty()) {
+        throw openvdb::ValueError(path + " has no BCC volume" + (want.empty() ? "" : " named '" + want + "'") +
+                                  " to read out of core");
+    }
+    for (const VdbSlabReader::Volume* v : chosen) {
+        ToolVolume t;
+        t.name = v->name;
+        t.outOfCore = file;
+        t.bccSource = "out of core in " + path;
+        state.volumes.push_back(std::move(t));
+    }
+    std::cout << "read " << path << " out of core: " << chosen.size() << " BCC volume(s) that would take "
+              << formatBytes(whole) << " in memory" << (mode == "on" ? "" : ", more than a quarter of the " + formatBytes(room) + " that may be used")
+              << "; they are meshed slab by slab (-mesh ... -write FILE.ply)"
+              << "\n";
+    return true;
+}
+
 void actionRead(const Action& a, ToolState& state)
 {
     if (a.files.size() != 1) throw UsageError("-read takes exactly one file");
@@ -24,6 +67,7 @@ void actionRead(const Action& a, ToolState& state)
     const std::string ext = lowerExtension(path);
     const std::string stem = fs::path(path).stem().string();
     if (ext == ".vdb") {
+        if (readOutOfCore(a, state, path)) return;
         VdbContents contents = readVdb(path);
         const std::string want = a.get("grid");
         // A BCC volume and a Cartesian grid of the same name are one volume with both lattices,
@@ -101,7 +145,11 @@ const ActionRegistration registration{10,
             rawTypeSpec("uint8 | uint16 | float32 of a raw file"),
             choiceOption("lattice", "cartesian | bcc (raw in the Eq. 7 layout) (cartesian)", {"cartesian", "bcc"}),
             numberOption("spacing", "voxel size h, or BCC spacing T, in world units (1)"),
-            {"grid", "read only the volume or grid of this name", {}, {}}},
+            {"grid", "read only the volume or grid of this name", {}, {}},
+            choiceOption("outofcore",
+                "a .vdb's BCC volumes left in the file and meshed slab by slab: on, off, or auto when "
+                "they would take more than a quarter of the memory that may be used (auto)",
+                {"auto", "on", "off"})},
         true},
     actionRead};
 

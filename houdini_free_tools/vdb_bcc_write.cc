@@ -1,6 +1,7 @@
 // vdb_bcc_write.cc: the -write action (write volumes (.vdb, .raw) or the last mesh (.ply, .obj, .stl)).
 #include "vdb_bcc_actions.h"
 
+#include <bccvdb/core/MemoryBudget.h>
 #include <bccvdb/io/MeshIO.h>
 #include <bccvdb/io/RawIO.h>
 #include <bccvdb/io/VdbIO.h>
@@ -16,12 +17,55 @@ namespace tool {
 
 namespace {
 
+/// The mesh of an out-of-core volume, made now, slab by slab, straight into its PLY file.
+void writeDeferredMesh(const Action& a, ToolState& state, const std::string& path, const std::string& ext)
+{
+    if (ext != ".ply") {
+        throw UsageError("-write " + path + ": a mesh made out of core is written as PLY (.ply), "
+                         "whose counts can wait until the end");
+    }
+    DeferredMesh& d = *state.deferredMesh;
+    OutOfCoreOptions opt = d.options;
+    opt.binary = a.get("format", "binary") != "ascii";
+    opt.inputs = state.inputs;
+    const auto t0 = std::chrono::steady_clock::now();
+    const ProgressLabel label(state, d.volume);
+    OutOfCoreResult r;
+    try {
+        r = meshVdbFileToPly(*d.file, d.file->volume(d.volume), d.isovalue, d.method, path, opt);
+    } catch (const openvdb::ValueError& e) {
+        // Worded as the in-memory -mesh words it.
+        const std::string what = e.what();
+        if (what.rfind("isovalue ", 0) == 0) throw openvdb::ValueError("-mesh: " + what);
+        throw;
+    }
+    const ExtractionStats& st = r.stats;
+    std::cout << "mesh " << state.meshName << ": " << st.cellsVisited << " cells visited, " << st.cellsIntersected
+              << " intersected, " << st.triangles << " triangles, " << st.points << " points, " << std::fixed
+              << std::setprecision(3) << st.trianglesPerCell() << " triangles/cell, " << seconds(t0) << " s\n";
+    std::cout.unsetf(std::ios::fixed);
+    std::cout << "  out of core: " << r.slabs << " slabs of " << r.slabWidth << " anchors in " << r.reads
+              << " reads of the file, at most "
+              << r.mostSlabsHeld << " slab meshes held (" << formatBytes(r.mostHeldBytes) << "), largest slab read "
+              << formatBytes(r.mostSlabBytes) << "\n";
+    if (st.weldedPoints > 0 || st.pointsKeptApart > 0) {
+        std::cout << "  samples at the isovalue" << (opt.extraction.snap > 0.0 ? " or snapped onto: " : ": ")
+                  << st.weldedPoints << " points merged into the samples' own, " << st.weldedTriangles
+                  << " degenerate triangles removed";
+        if (st.pointsKeptApart > 0) std::cout << ", " << st.pointsKeptApart << " points kept apart where merging would pinch the surface";
+        std::cout << "\n";
+    }
+    std::cout << "wrote " << path << ": " << st.points << " points, " << st.triangles << " triangles"
+              << (opt.extraction.gradientNormals ? ", normals" : "") << "\n";
+}
+
 void actionWrite(const Action& a, ToolState& state)
 {
     if (a.files.size() != 1) throw UsageError("-write takes exactly one file");
     const std::string path = a.files[0];
     const std::string ext = lowerExtension(path);
     if (ext == ".ply" || ext == ".obj" || ext == ".stl") {
+        if (state.deferredMesh) return writeDeferredMesh(a, state, path, ext);
         if (!state.mesh) throw UsageError("-write " + path + ": there is no mesh yet (use -mesh first)");
         MeshFormat format = meshFormatFromPath(path);
         if (format == MeshFormat::PlyBinary && a.get("format", "binary") == "ascii") format = MeshFormat::PlyAscii;

@@ -2,6 +2,7 @@
 // domain a partition covers (Region.h, docs/regions.md). The regions themselves are extracted by
 // the extractor's own passes (Extract.cc, extractRegion()).
 #include "RegionKeys.h"
+#include "RegionMerge.h"
 #include "SampleSnap.h"
 #include "SampleWeld.h"
 
@@ -121,17 +122,24 @@ openvdb::CoordBBox grownByOne(openvdb::CoordBBox box)
 
 } // namespace
 
-template <typename TreeT> openvdb::CoordBBox regionDomain(const BccGrid<TreeT>& grid, Method method)
+openvdb::CoordBBox regionDomain(
+    const openvdb::CoordBBox& primaryActive, const openvdb::CoordBBox& secondaryActive, Method method)
 {
     openvdb::CoordBBox out;
     for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
         Coord lo, hi;
         if (!vertexOffsets(method, l, lo, hi)) continue;
         const openvdb::CoordBBox a =
-            anchorsReading(grid.grid(l).evalActiveVoxelBoundingBox(), lo, hi);
+            anchorsReading(l == Lattice::Primary ? primaryActive : secondaryActive, lo, hi);
         if (!a.empty()) out.expand(a);
     }
     return grownByOne(out);
+}
+
+template <typename TreeT> openvdb::CoordBBox regionDomain(const BccGrid<TreeT>& grid, Method method)
+{
+    return regionDomain(grid.grid(Lattice::Primary).evalActiveVoxelBoundingBox(),
+        grid.grid(Lattice::Secondary).evalActiveVoxelBoundingBox(), method);
 }
 
 template <typename GridT> openvdb::CoordBBox regionDomain(const GridT& grid)
@@ -224,7 +232,9 @@ void checkParts(const std::vector<RegionMesh>& parts)
     }
 }
 
-ExtractionResult mergeImpl(std::vector<RegionMesh>& parts)
+} // namespace
+
+ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, MergedRegionKeys* keysOut)
 {
     ExtractionResult result;
     if (parts.empty()) return result;
@@ -306,6 +316,11 @@ ExtractionResult mergeImpl(std::vector<RegionMesh>& parts)
     // the one region that holds its anchor, in the order it made them).
     entries = sortedEntries(&RegionMesh::triangleAnchors, allTriangles);
     mesh.triangles.resize(entries.size());
+    std::vector<std::uint64_t> anchors;
+    if (keysOut) {
+        anchors.resize(entries.size());
+        for (size_t t = 0; t < entries.size(); ++t) anchors[t] = entries[t].key;
+    }
     tbb::parallel_for(tbb::blocked_range<size_t>(0, entries.size(), 4096),
         [&](const tbb::blocked_range<size_t>& r) {
             for (size_t t = r.begin(); t < r.end(); ++t) {
@@ -380,12 +395,29 @@ ExtractionResult mergeImpl(std::vector<RegionMesh>& parts)
                         xform->indexToWorld(samplePointIndexPosition(other)))});
             }
         }
-        recordWeld(weldPointsAtSamples(mesh, atSamples), st);
+        SampleWeldTrace trace;
+        recordWeld(weldPointsAtSamples(mesh, atSamples, keysOut ? &trace : nullptr), st);
+        if (keysOut && trace.compacted) {
+            for (const auto& u : trace.undone) keysOut->keptApart.emplace_back(keys[u.first], u.second);
+            std::vector<std::uint64_t> k(trace.keptPoints.size()), a(trace.keptTriangles.size());
+            for (size_t i = 0; i < k.size(); ++i) k[i] = keys[trace.keptPoints[i]];
+            for (size_t i = 0; i < a.size(); ++i) a[i] = anchors[trace.keptTriangles[i]];
+            keys.swap(k);
+            anchors.swap(a);
+        }
+    }
+    if (keysOut) {
+        keysOut->pointKeys = std::move(keys);
+        keysOut->triangleAnchors = std::move(anchors);
     }
     st.points = mesh.points.size();
     st.triangles = mesh.triangles.size();
     return result;
 }
+
+namespace {
+
+ExtractionResult mergeImpl(std::vector<RegionMesh>& parts) { return mergeRegionMeshesKeyed(parts, nullptr); }
 
 } // namespace
 

@@ -192,9 +192,10 @@ private:
 
 } // namespace
 
-SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>& atSamples)
+SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>& atSamples, SampleWeldTrace* trace)
 {
     SampleWeldStats st;
+    if (trace) *trace = SampleWeldTrace();
     if (atSamples.empty()) return st;
     const size_t np = mesh.points.size(), nt = mesh.triangles.size();
     tbb::parallel_sort(atSamples.begin(), atSamples.end());
@@ -411,6 +412,7 @@ SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>&
         // Kept apart, each at its own position (SamplePoint::apart).
         for (size_t k = groups[g].begin; k < groups[g].end; ++k) mesh.points[atSamples[k].point] = atSamples[k].apart;
         st.keptApart += groups[g].end - groups[g].begin - 1;
+        if (trace) trace->undone.emplace_back(atSamples[groups[g].begin].point, std::uint32_t(groups[g].end - groups[g].begin - 1));
     }
     std::vector<std::uint8_t> keepAll = hugeVector<std::uint8_t>(nt, 1);
     for (size_t i = 0; i < affected.size(); ++i) {
@@ -421,8 +423,11 @@ SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>&
 
     // Compact the triangles, then the points, keeping their order.
     size_t out = 0;
+    if (trace) trace->compacted = true;
     for (size_t t = 0; t < nt; ++t) {
-        if (keepAll[t]) mesh.triangles[out++] = mesh.triangles[t];
+        if (!keepAll[t]) continue;
+        if (trace) trace->keptTriangles.push_back(std::uint32_t(t));
+        mesh.triangles[out++] = mesh.triangles[t];
     }
     mesh.triangles.resize(out);
     // 1 for a used point, then its new index + 1.
@@ -435,6 +440,7 @@ SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>&
         if (!index[i]) continue;
         index[i] = ++next;
         mesh.points[next - 1] = mesh.points[i];
+        if (trace) trace->keptPoints.push_back(std::uint32_t(i));
     }
     st.unusedPoints = np - next;
     mesh.points.resize(next);

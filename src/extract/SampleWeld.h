@@ -88,6 +88,17 @@ inline void recordWeld(const SampleWeldStats& w, ExtractionStats& st)
     st.pointsKeptApart = w.keptApart;
 }
 
+/// What weldPointsAtSamples() kept, by the indices the mesh had before it (for the streamed merge
+/// of region meshes, RegionStream.h, which must know which of its points and triangles are left).
+struct SampleWeldTrace {
+    bool compacted = false;                   ///< false: nothing was removed or renumbered
+    std::vector<std::uint32_t> keptPoints;    ///< each point left, by its old index, in order
+    std::vector<std::uint32_t> keptTriangles; ///< each triangle left, by its old index, in order
+    /// Per merge undone: the first point of its sample (old index) and how many points it kept
+    /// apart (SampleWeldStats::keptApart counts them all).
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> undone;
+};
+
 /// @brief Merge the points of @a atSamples per sample (the lowest index stays), drop the faces
 /// that became degenerate and the points left unused. A sample's merge is undone when the
 /// triangles around a point it touches no longer form one fan (closed, or open where the
@@ -96,7 +107,9 @@ inline void recordWeld(const SampleWeldStats& w, ExtractionStats& st)
 /// (sorted). The mesh must hold triangles only (the extractor's output). Parallel (TBB), and
 /// the same mesh for any thread count; memory: a few words per point and per triangle, checked
 /// against the bound (MemoryBudget.h); nothing when @a atSamples is empty.
-SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>& atSamples);
+/// @param trace  when given, gets what was kept (SampleWeldTrace)
+SampleWeldStats weldPointsAtSamples(
+    PolygonMesh& mesh, std::vector<SamplePoint>& atSamples, SampleWeldTrace* trace = nullptr);
 
 } // namespace detail
 } // namespace bccvdb

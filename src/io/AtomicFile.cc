@@ -192,6 +192,14 @@ void AtomicFile::write(const void* data, size_t bytes)
     mBuffered += bytes;
 }
 
+void AtomicFile::flush()
+{
+    if (mFd < 0) {
+        OPENVDB_THROW(openvdb::IoError, "cannot write '" << mPath << "': the file is closed");
+    }
+    flushBuffer();
+}
+
 void AtomicFile::flushBuffer()
 {
     size_t done = 0;

@@ -1,5 +1,6 @@
 // MeshIO.cc: PLY / OBJ / STL writers (through AtomicFile) and PLY / OBJ readers.
 #include <bccvdb/io/MeshIO.h>
+#include <bccvdb/io/PlyStreamWriter.h>
 
 #include <bccvdb/io/AtomicFile.h>
 
@@ -14,7 +15,9 @@
 #include <cmath>
 #include <cstring>
 #include <filesystem>
+#include <fstream>
 #include <limits>
+#include <memory>
 #include <sstream>
 #include <string_view>
 #include <system_error>
@@ -144,26 +147,26 @@ inline int fileCorner(int corners, int c)
     return c == 0 ? 0 : corners - c;
 }
 
-void writePly(ByteSink& out, const PolygonMesh& mesh, const std::vector<Vec3s>& normals,
-    bool binary, const std::string& path)
+/// The PLY header for @a points points and @a faces faces.
+std::string plyHeader(std::uint64_t points, std::uint64_t faces, bool withNormals, bool binary)
 {
-    if (mesh.points.size() > size_t(std::numeric_limits<std::int32_t>::max())) {
-        OPENVDB_THROW(openvdb::ValueError, "cannot write mesh '"
-                                               << path << "' as PLY: " << mesh.points.size()
-                                               << " points do not fit in int indices");
-    }
-    const bool withNormals = !normals.empty();
     std::ostringstream h;
     h << "ply\nformat " << (binary ? "binary_little_endian" : "ascii") << " 1.0\n"
       << "comment written by bccvdb\n"
-      << "element vertex " << mesh.points.size() << "\n"
+      << "element vertex " << points << "\n"
       << "property float x\nproperty float y\nproperty float z\n";
     if (withNormals) h << "property float nx\nproperty float ny\nproperty float nz\n";
-    h << "element face " << mesh.triangles.size() + mesh.quads.size() << "\n"
+    h << "element face " << faces << "\n"
       << "property list uchar int vertex_indices\nend_header\n";
-    out.text(h.str());
-    for (size_t i = 0; i < mesh.points.size(); ++i) {
-        const Vec3s& p = mesh.points[i];
+    return h.str();
+}
+
+/// PLY's vertex records for @a points (and @a normals, when not empty: one per point).
+void writePlyVertices(ByteSink& out, const std::vector<Vec3s>& points, const std::vector<Vec3s>& normals, bool binary)
+{
+    const bool withNormals = !normals.empty();
+    for (size_t i = 0; i < points.size(); ++i) {
+        const Vec3s& p = points[i];
         if (binary) {
             for (int a = 0; a < 3; ++a)
                 out.f32(p[a]);
@@ -181,7 +184,13 @@ void writePly(ByteSink& out, const PolygonMesh& mesh, const std::vector<Vec3s>& 
             }
         }
     }
-    auto face = [&](const auto& f, int corners) {
+}
+
+/// PLY's face records (in the file's winding, fileCorner()).
+template <typename Face> void writePlyFaces(ByteSink& out, const std::vector<Face>& faces, bool binary)
+{
+    constexpr int corners = int(Face::size);
+    for (const Face& f : faces) {
         if (binary) {
             out.u8(std::uint8_t(corners));
             for (int c = 0; c < corners; ++c)
@@ -191,11 +200,26 @@ void writePly(ByteSink& out, const PolygonMesh& mesh, const std::vector<Vec3s>& 
             for (int c = 0; c < corners; ++c)
                 out.integer(f[fileCorner(corners, c)], c + 1 < corners ? ' ' : '\n');
         }
-    };
-    for (const auto& t : mesh.triangles)
-        face(t, 3);
-    for (const auto& q : mesh.quads)
-        face(q, 4);
+    }
+}
+
+void checkPlyPoints(std::uint64_t points, const std::string& path)
+{
+    if (points > std::uint64_t(std::numeric_limits<std::int32_t>::max())) {
+        OPENVDB_THROW(openvdb::ValueError, "cannot write mesh '"
+                                               << path << "' as PLY: " << points
+                                               << " points do not fit in int indices");
+    }
+}
+
+void writePly(ByteSink& out, const PolygonMesh& mesh, const std::vector<Vec3s>& normals,
+    bool binary, const std::string& path)
+{
+    checkPlyPoints(mesh.points.size(), path);
+    out.text(plyHeader(mesh.points.size(), mesh.triangles.size() + mesh.quads.size(), !normals.empty(), binary));
+    writePlyVertices(out, mesh.points, normals, binary);
+    writePlyFaces(out, mesh.triangles, binary);
+    writePlyFaces(out, mesh.quads, binary);
 }
 
 void writeObj(ByteSink& out, const PolygonMesh& mesh, const std::vector<Vec3s>& normals)
@@ -965,6 +989,86 @@ void writeMesh(const std::string& path, const PolygonMesh& mesh, const std::vect
     const std::vector<std::string>& inputs, Interrupter* interrupter)
 {
     writeMesh(path, mesh, meshFormatFromPath(path), normals, inputs, interrupter);
+}
+
+// ---------------------------------------------------------------- a PLY file written in pieces
+
+struct PlyStreamWriter::Spool {
+    AtomicFile file; ///< never committed: removed when done, or on an interrupt
+    Progress progress{nullptr, nullptr};
+    ByteSink sink{file, progress};
+    std::uint64_t bytes = 0;
+    explicit Spool(const std::string& path) : file(path) {}
+};
+
+PlyStreamWriter::PlyStreamWriter(const std::string& path, bool withNormals, bool binary,
+    const std::vector<std::string>& inputs, Interrupter* interrupter)
+    : mPath(path), mInputs(inputs), mNormals(withNormals), mBinary(binary), mInterrupter(interrupter)
+{
+    AtomicFile::checkNotAnInput(path, inputs);
+    // Beside the target (the same file system, so no other disk fills up), hidden, and removed
+    // however the writing ends.
+    mVertices = std::make_unique<Spool>(path + ".vertices");
+    mFaces = std::make_unique<Spool>(path + ".faces");
+}
+
+PlyStreamWriter::~PlyStreamWriter() = default;
+
+void PlyStreamWriter::add(const std::vector<Vec3s>& points, const std::vector<Vec3s>& normals,
+    const std::vector<openvdb::Vec3I>& triangles)
+{
+    if (mCommitted) OPENVDB_THROW(openvdb::ValueError, "cannot add to '" << mPath << "': it is written already");
+    if (normals.size() != (mNormals ? points.size() : 0)) {
+        OPENVDB_THROW(openvdb::ValueError, "cannot write mesh '" << mPath << "': " << normals.size()
+                                                                 << " normals given for " << points.size() << " points");
+    }
+    const std::uint64_t total = mPoints + points.size();
+    for (size_t f = 0; f < triangles.size(); ++f) {
+        for (int c = 0; c < 3; ++c) {
+            if (triangles[f][c] >= total) {
+                OPENVDB_THROW(openvdb::ValueError, "cannot write mesh '" << mPath << "': triangle "
+                                                       << mTriangles + f << " refers to point " << triangles[f][c]
+                                                       << ", but there are " << total << " points so far");
+            }
+        }
+    }
+    checkPlyPoints(total, mPath);
+    writePlyVertices(mVertices->sink, points, normals, mBinary);
+    writePlyFaces(mFaces->sink, triangles, mBinary);
+    mPoints = total;
+    mTriangles += triangles.size();
+}
+
+void PlyStreamWriter::commit()
+{
+    if (mCommitted) return;
+    mVertices->sink.flush();
+    mFaces->sink.flush();
+    Progress progress(mInterrupter, ("writing " + mPath).c_str());
+    AtomicFile out(mPath, mInputs);
+    const std::string header = plyHeader(mPoints, mTriangles, mNormals, mBinary);
+    out.write(header);
+    std::vector<char> buf(std::size_t(1) << 20);
+    for (Spool* s : {mVertices.get(), mFaces.get()}) {
+        s->file.flush();
+        std::ifstream in(s->file.tempPath(), std::ios::binary);
+        if (!in) OPENVDB_THROW(openvdb::IoError, "cannot write '" << mPath << "': its spool file cannot be read back");
+        struct stat st;
+        const std::uint64_t bytes = ::stat(s->file.tempPath().c_str(), &st) == 0 ? std::uint64_t(st.st_size) : 0;
+        progress.beginStage(s == mVertices.get() ? 0.0 : 0.5, s == mVertices.get() ? 0.5 : 1.0, bytes);
+        while (in) {
+            in.read(buf.data(), std::streamsize(buf.size()));
+            const std::streamsize got = in.gcount();
+            if (got <= 0) break;
+            out.write(buf.data(), size_t(got));
+            progress.advance(std::uint64_t(got));
+        }
+        if (in.bad()) OPENVDB_THROW(openvdb::IoError, "cannot write '" << mPath << "': reading its spool file failed");
+        s->file.discard();
+    }
+    progress.finish();
+    out.commit();
+    mCommitted = true;
 }
 
 PolygonMesh readMesh(const std::string& path, std::vector<Vec3s>* normals)

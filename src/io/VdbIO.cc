@@ -4,6 +4,7 @@
 #include <bccvdb/core/MemoryBudget.h>
 #include <bccvdb/core/TreeMemory.h>
 #include <bccvdb/io/AtomicFile.h>
+#include <bccvdb/io/VdbSlabReader.h>
 
 #include "PosixFile.h"
 #include "VdbFileCheck.h"
@@ -15,8 +16,11 @@
 #include <algorithm>
 #include <optional>
 #include <cerrno>
+#include <cmath>
+#include <cstring>
 #include <cstdint>
 #include <fstream>
+#include <functional>
 #include <ios>
 #include <memory>
 #include <sstream>
@@ -214,9 +218,15 @@ std::string treesText(const std::vector<detail::TreeWalk>& trees)
 class ArchiveReader : public openvdb::io::Archive
 {
 public:
+    /// Which grids to read and how much of each: nothing (the grid is skipped, and its entry
+    /// in the grids read is null), or the voxels of a box (CoordBBox::inf() for all of them).
+    using Selection = std::function<std::optional<openvdb::CoordBBox>(const openvdb::io::GridDescriptor&)>;
+
     /// @param at  gets where each grid's descriptor starts
+    /// @param select  null: every grid whole; otherwise what to read of each (the file must
+    ///                have grid offsets, to skip grids, and no instances)
     void readFrom(std::istream& is, const std::string& path, openvdb::GridPtrVec& grids,
-        std::vector<std::streamoff>& at, openvdb::MetaMap& meta)
+        std::vector<std::streamoff>& at, openvdb::MetaMap& meta, const Selection& select = nullptr)
     {
         try {
             readHeader(is);
@@ -255,7 +265,28 @@ public:
             };
             try {
                 grid = gd.read(is); // refuses unregistered grid types
-                readGrid(grid, gd, is);
+                if (select) {
+                    if (!inputHasGridOffsets() || gd.isInstance()) {
+                        readFailed(path, "it was written without grid offsets or with instanced grids, so "
+                                         "it can only be read whole, not a slab at a time");
+                    }
+                    const std::optional<openvdb::CoordBBox> box = select(gd);
+                    if (!box) {
+                        is.seekg(gd.getEndPos());
+                        grids.push_back(nullptr);
+                        at.push_back(descriptorAt);
+                        descriptors.push_back(gd);
+                        continue;
+                    }
+                    // Leaves outside the box are skipped, not read (LeafNode::readBuffers).
+                    streamMetadata->setSeekable(true);
+                    readGrid(grid, gd, is, *box);
+                } else {
+                    readGrid(grid, gd, is);
+                }
+            } catch (const openvdb::IoError& e) {
+                if (std::string(e.what()).find("cannot read VDB file '" + path + "'") != std::string::npos) throw;
+                stopped(is, path, where() + ", whose descriptor starts at byte " + std::to_string(descriptorAt) + ":", e);
             } catch (const std::exception& e) {
                 // What the layout check cannot see (packed bytes that do not unpack, a
                 // transform that does not invert) OpenVDB finds: say where.
@@ -279,6 +310,7 @@ public:
             namedGrids[gd.uniqueName()] = grid;
         }
         for (size_t i = 0; i < descriptors.size(); ++i) {
+            if (!grids[i]) continue; // skipped (select)
             try {
                 connectInstance(descriptors[i], namedGrids);
             } catch (const std::exception& e) {
@@ -615,6 +647,184 @@ openvdb::FloatGrid::Ptr toFloatGrid(const openvdb::GridBase::Ptr& grid)
     OPENVDB_THROW(openvdb::ValueError,
         "grid '" << grid->getName() << "' has values of type " << grid->valueType()
                  << "; only float, double, int32 and int64 grids convert to float");
+}
+
+} // namespace bccvdb
+
+namespace bccvdb {
+
+namespace {
+
+std::timespec modifiedTime(const std::string& path, std::uint64_t& size)
+{
+    struct stat st;
+    if (::stat(path.c_str(), &st) != 0) {
+        readFailed(path, std::string("cannot stat it: ") + std::strerror(errno));
+    }
+    size = std::uint64_t(st.st_size);
+    return st.st_mtim;
+}
+
+/// Leaves of @a columns whose column lies in [lo, hi] (columns of 8 along x).
+std::uint64_t leavesIn(const std::vector<std::pair<int, std::uint64_t>>& columns, int lo, int hi)
+{
+    std::uint64_t n = 0;
+    for (const auto& c : columns) n += (c.first >= lo && c.first <= hi) ? c.second : 0;
+    return n;
+}
+
+} // namespace
+
+VdbSlabReader::VdbSlabReader(const std::string& path) : mPath(path)
+{
+    openvdb::initialize();
+    {
+        const io_detail::ReadableFile file(path, "cannot read VDB file");
+        if (file.size() == 0) file.fail("the file is empty");
+    }
+    mModified = modifiedTime(path, mSize);
+    openvdb::GridPtrVec grids;
+    std::vector<std::streamoff> gridsAt;
+    openvdb::MetaMap meta;
+    std::vector<detail::TreeWalk> trees;
+    try {
+        std::ifstream file(path, std::ios::in | std::ios::binary);
+        if (!file) readFailed(path, "cannot open it");
+        const detail::VdbLayout layout = detail::checkVdbLayout(file, mSize);
+        if (!layout.problem.empty()) readFailed(path, layout.problem);
+        trees = layout.trees;
+        // Each grid's topology, one at a time, clipped to nothing: the transforms, metadata
+        // and pairing of the grids, for the largest tree's nodes without values.
+        std::uint64_t largest = 0;
+        for (const detail::TreeWalk& t : trees) {
+            TreeNodeCounts n = t.nodes;
+            largest = std::max(largest, treeBytes<openvdb::FloatTree>({0, n.lowers, n.uppers}) +
+                                            n.leaves * (sizeof(openvdb::FloatTree::LeafNodeType) + kMallocOverheadBytes));
+        }
+        checkAllocation(largest, "checking VDB file '" + path + "' (" + treesText(trees) + ")");
+        file.clear();
+        file.seekg(0);
+        file.exceptions(std::ios::failbit | std::ios::badbit);
+        ArchiveReader().readFrom(file, path, grids, gridsAt, meta,
+            [](const openvdb::io::GridDescriptor&) { return std::optional<openvdb::CoordBBox>(openvdb::CoordBBox()); });
+    } catch (const NotEnoughMemoryError&) {
+        throw;
+    } catch (const openvdb::IoError& e) {
+        const std::string what = e.what();
+        if (what.find("cannot read VDB file '" + path + "'") != std::string::npos) throw;
+        readFailed(path, what);
+    } catch (const std::ios_base::failure&) {
+        readFailed(path, "it ends early or cannot be read (truncated, or not a VDB file)");
+    } catch (const std::exception& e) {
+        readFailed(path, e.what());
+    }
+    if (trees.size() != grids.size()) readFailed(path, "its grids and trees do not match (instances?)");
+    const VdbContents contents = pairGrids(grids, gridsAt, meta, path); // the same refusals as readVdb()
+    for (size_t b = 0; b < contents.bcc.size(); ++b) {
+        Volume v;
+        v.name = contents.bcc[b].name();
+        v.gridClass = contents.bcc[b].primary().getGridClass();
+        v.isDouble = contents.bccDouble[b].has_value();
+        v.transform = contents.bcc[b].primary().transform().copy();
+        for (size_t i = 0; i < grids.size(); ++i) {
+            const Role role = roleOf(*grids[i], path, gridsAt[i]);
+            if (!role.bcc || role.volume != v.name) continue;
+            const int l = role.lattice == Lattice::Primary ? 0 : 1;
+            v.gridIndex[l] = i;
+            v.bounds[l] = trees[i].bounds;
+            v.leafColumns[l] = trees[i].leafColumns;
+            v.nodes[l] = trees[i].nodes;
+            v.wholeBytes += trees[i].heapBytes;
+            if (v.isDouble) v.wholeBytes += treeBytes<openvdb::FloatTree>(trees[i].nodes);
+        }
+        mVolumes.push_back(std::move(v));
+    }
+}
+
+const VdbSlabReader::Volume& VdbSlabReader::volume(const std::string& name) const
+{
+    for (const Volume& v : mVolumes) {
+        if ((name.empty() && mVolumes.size() == 1) || v.name == name) return v;
+    }
+    std::ostringstream os;
+    os << "VDB file '" << mPath << "' ";
+    if (mVolumes.empty()) {
+        os << "holds no BCC volume";
+    } else {
+        os << (name.empty() ? "holds " + std::to_string(mVolumes.size()) + " BCC volumes; name one:"
+                            : "holds no BCC volume '" + name + "'; it holds");
+        for (size_t i = 0; i < mVolumes.size(); ++i) os << (i ? ", '" : " '") << mVolumes[i].name << "'";
+    }
+    OPENVDB_THROW(openvdb::ValueError, os.str());
+}
+
+openvdb::CoordBBox VdbSlabReader::slabBox(int xmin, int xmax)
+{
+    // Multiples of 128 (a lower internal node's side), and every y and z bccvdb reads.
+    constexpr int kNode = 128, kAll = 1 << 30;
+    const int lo = int(std::int64_t(std::floor(double(xmin) / kNode)) * kNode);
+    const int hi = int(std::int64_t(std::floor(double(xmax) / kNode) + 1) * kNode - 1);
+    return openvdb::CoordBBox(openvdb::Coord(lo, -kAll, -kAll), openvdb::Coord(hi, kAll, kAll));
+}
+
+std::uint64_t VdbSlabReader::slabBytes(const Volume& v, int xmin, int xmax) const
+{
+    const openvdb::CoordBBox box = slabBox(xmin, xmax);
+    std::uint64_t bytes = 0;
+    for (int l = 0; l < 2; ++l) {
+        const TreeNodeCounts& n = v.nodes[l];
+        const std::uint64_t kept = leavesIn(v.leafColumns[l], box.min().x() >> 3, box.max().x() >> 3);
+        // Every node as OpenVDB's readTopology makes it (a leaf without its values), then the
+        // values of the leaves in the box, and their float copy for a double volume.
+        const std::uint64_t values = v.isDouble ? TreeNodeBytes<openvdb::DoubleTree>::leaf - sizeof(openvdb::DoubleTree::LeafNodeType)
+                                                : TreeNodeBytes<openvdb::FloatTree>::leaf - sizeof(openvdb::FloatTree::LeafNodeType);
+        const std::uint64_t node = v.isDouble ? sizeof(openvdb::DoubleTree::LeafNodeType) + kMallocOverheadBytes
+                                              : sizeof(openvdb::FloatTree::LeafNodeType) + kMallocOverheadBytes;
+        bytes = saturatingAdd(bytes, v.isDouble ? treeBytes<openvdb::DoubleTree>({0, n.lowers, n.uppers})
+                                                : treeBytes<openvdb::FloatTree>({0, n.lowers, n.uppers}));
+        bytes = saturatingAdd(bytes, saturatingAdd(saturatingMul(n.leaves, node), saturatingMul(kept, values)));
+        if (v.isDouble) bytes = saturatingAdd(bytes, saturatingMul(kept, TreeNodeBytes<openvdb::FloatTree>::leaf));
+    }
+    return bytes;
+}
+
+BccFloatGrid VdbSlabReader::readSlab(const Volume& v, int xmin, int xmax) const
+{
+    std::uint64_t size = 0;
+    const std::timespec modified = modifiedTime(mPath, size);
+    if (size != mSize || modified.tv_sec != mModified.tv_sec || modified.tv_nsec != mModified.tv_nsec) {
+        readFailed(mPath, "it has changed since it was checked");
+    }
+    std::ostringstream what;
+    what << "reading x " << xmin << " to " << xmax << " of BCC volume '" << v.name << "' from '" << mPath << "'";
+    checkAllocation(slabBytes(v, xmin, xmax), what.str());
+    const openvdb::CoordBBox box = slabBox(xmin, xmax);
+    openvdb::GridPtrVec grids;
+    std::vector<std::streamoff> gridsAt;
+    openvdb::MetaMap meta;
+    try {
+        std::ifstream file(mPath, std::ios::in | std::ios::binary);
+        if (!file) readFailed(mPath, "cannot open it");
+        file.exceptions(std::ios::failbit | std::ios::badbit);
+        size_t index = 0;
+        ArchiveReader().readFrom(file, mPath, grids, gridsAt, meta, [&](const openvdb::io::GridDescriptor&) {
+            const size_t i = index++;
+            return i == v.gridIndex[0] || i == v.gridIndex[1] ? std::optional<openvdb::CoordBBox>(box)
+                                                              : std::optional<openvdb::CoordBBox>();
+        });
+    } catch (const NotEnoughMemoryError&) {
+        throw;
+    } catch (const openvdb::IoError& e) {
+        const std::string w = e.what();
+        if (w.find("cannot read VDB file '" + mPath + "'") != std::string::npos) throw;
+        readFailed(mPath, w);
+    } catch (const std::ios_base::failure&) {
+        readFailed(mPath, "it ends early or cannot be read");
+    } catch (const std::exception& e) {
+        readFailed(mPath, e.what());
+    }
+    VdbContents contents = pairGrids(grids, gridsAt, meta, mPath);
+    return std::move(const_cast<BccFloatGrid&>(contents.bccVolume(v.name)));
 }
 
 } // namespace bccvdb

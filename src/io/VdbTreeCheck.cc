@@ -9,6 +9,7 @@
 
 #include <algorithm>
 #include <array>
+#include <map>
 #include <type_traits>
 #include <vector>
 
@@ -123,6 +124,8 @@ public:
         buffers();
         TreeWalk w;
         w.nodes = mCounts;
+        w.bounds = mBounds;
+        w.leafColumns.assign(mColumns.begin(), mColumns.end());
         w.heapBytes = treeBytes<TreeT>(mCounts);
         w.valueType = openvdb::typeNameAsString<ValueT>();
         return w;
@@ -218,6 +221,7 @@ private:
                 refuse(node(), ": the active flag at byte ", activeAt, " is ", int(active),
                     ", not a bool (0 or 1)");
             }
+            if (active) mBounds.expand(openvdb::CoordBBox::createCube(o, int(UpperT::DIM)));
         }
         for (uint32_t i = 0; i < children; ++i) {
             const uint64_t originAt = mC.pos();
@@ -274,6 +278,9 @@ private:
         const UpperMask values = mask<UpperMask>("upper node value mask");
         checkMasks(u.children, values, masksAt);
         compressedValues(UpperT::NUM_VALUES, values);
+        values.forEachOn([&](Index n) {
+            mBounds.expand(openvdb::CoordBBox::createCube(childOrigin<UpperT>(origin, n), int(LowerT::DIM)));
+        });
         u.children.forEachOn([&](Index n) {
             const Coord lower = childOrigin<UpperT>(origin, n);
             at("lower internal node", lower);
@@ -283,6 +290,19 @@ private:
             checkMasks(leaves, lowerValues, lowerAt);
             compressedValues(LowerT::NUM_VALUES, lowerValues);
             const Index leafCount = leaves.countOn();
+            // Where the leaves and active tiles are, and the leaves per column.
+            std::uint64_t perColumn[LowerT::DIM / LeafT::DIM] = {};
+            leaves.forEachOn([&](Index m) {
+                const Coord o = childOrigin<LowerT>(lower, m);
+                mBounds.expand(openvdb::CoordBBox::createCube(o, int(LeafT::DIM)));
+                ++perColumn[(o.x() - lower.x()) >> LeafT::TOTAL];
+            });
+            lowerValues.forEachOn([&](Index m) {
+                mBounds.expand(openvdb::CoordBBox::createCube(childOrigin<LowerT>(lower, m), int(LeafT::DIM)));
+            });
+            for (Index k = 0; k < LowerT::DIM / LeafT::DIM; ++k) {
+                if (perColumn[k]) mColumns[(lower.x() >> LeafT::TOTAL) + int(k)] += perColumn[k];
+            }
             // LeafNode::readTopology: the value mask (or a mask leaf's values), nothing else.
             mC.skip(leafCount * LeafMask::kBytes, mWhere, "leaf value masks");
             mCounts.leaves += leafCount;
@@ -476,6 +496,8 @@ private:
     TreeNodeCounts mCounts;
     const char* mNodeKind = "root";
     Coord mOrigin;
+    openvdb::CoordBBox mBounds;
+    std::map<int, std::uint64_t> mColumns;
 };
 
 /// The grid types whose trees TreeChecker walks: OpenVDB's registered grids, less points.

@@ -12,6 +12,8 @@
 
 #include <cstdint>
 #include <string>
+#include <utility>
+#include <vector>
 
 namespace bccvdb {
 namespace detail {
@@ -27,6 +29,12 @@ struct StoredTree {
 /// What the walk of one tree found: its nodes and the heap they will take once read.
 struct TreeWalk {
     TreeNodeCounts nodes;
+    /// Every leaf's and every active tile's voxels (index space), a box that holds the active
+    /// ones; empty for a tree of neither.
+    openvdb::CoordBBox bounds;
+    /// Leaves per column of leaves along x: (origin x >> 3, leaves), ascending; what reading
+    /// a slab of the tree holds (VdbSlabReader).
+    std::vector<std::pair<int, std::uint64_t>> leafColumns;
     std::uint64_t heapBytes = 0; ///< treeBytes() of the tree's type (TreeMemory.h)
     std::string valueType;       ///< "float", "double", ... as openvdb names them
 };

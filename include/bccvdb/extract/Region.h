@@ -116,6 +116,11 @@ ExtractionResult mergeRegionMeshes(std::vector<RegionMesh> parts, int threads = 
 /// regionOwnerOfKey() finds an owner for every point). Empty for an empty volume.
 template <typename TreeT>
 openvdb::CoordBBox regionDomain(const BccGrid<TreeT>& grid, Method method);
+/// @brief The same from boxes that hold each lattice's active samples and tiles (in its own
+/// index space), for a volume not in memory (VdbSlabReader::Volume::bounds); larger boxes give
+/// a larger domain, whose partitions still give the whole mesh.
+openvdb::CoordBBox regionDomain(
+    const openvdb::CoordBBox& primaryActive, const openvdb::CoordBBox& secondaryActive, Method method);
 /// @brief The same for Marching Cubes on a Cartesian grid.
 template <typename GridT> openvdb::CoordBBox regionDomain(const GridT& grid);
 

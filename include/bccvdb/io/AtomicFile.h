@@ -64,6 +64,11 @@ public:
     void write(const void* data, size_t bytes);
     void write(std::string_view text) { write(text.data(), text.size()); }
 
+    /// @brief Hand what is buffered to write(2), so that the temporary file (tempPath()) holds
+    /// every byte written so far (for a file read back before it is committed, or never).
+    /// @throw openvdb::IoError as write()
+    void flush();
+
     /// @brief Flush, fsync, and rename the temporary file over the target, then fsync the
     /// folder. Calling it again after success does nothing.
     /// @details A failure of the folder's fsync is not reported: the file is complete under its

@@ -1,0 +1,87 @@
+// VdbSlabReader.h: a .vdb file's BCC volumes read a slab at a time, for volumes larger than
+// memory (issue 14, docs/regions.md "Out of core"). The file is checked once, as readVdb()
+// checks it; each slab is then read with OpenVDB's clipped read, which skips the leaves outside
+// it in the file instead of reading them, so a slab costs the trees' topology (every node but
+// the leaves' values) and its own leaves. (Implemented in src/io/VdbIO.cc, beside readVdb(),
+// whose reader and pairing it shares.)
+//
+// @code
+//     const bccvdb::VdbSlabReader file("big.vdb");
+//     const bccvdb::VdbSlabReader::Volume& v = file.volume(); // the file's only BCC volume
+//     const bccvdb::BccFloatGrid slab = file.readSlab(v, 0, 255); // samples with x in [0, 255]
+// @endcode
+#pragma once
+
+#include <bccvdb/core/BccGrid.h>
+#include <bccvdb/core/TreeMemory.h>
+
+#include <openvdb/openvdb.h>
+
+#include <cstdint>
+#include <ctime>
+#include <string>
+#include <utility>
+#include <vector>
+
+namespace bccvdb {
+
+class VdbSlabReader
+{
+public:
+    /// What the check of the file found out about one BCC volume, without reading its values.
+    struct Volume {
+        std::string name;
+        openvdb::GridClass gridClass = openvdb::GRID_UNKNOWN;
+        bool isDouble = false; ///< stored as double (slabs are read as float, as readVdb() does)
+        openvdb::math::Transform::ConstPtr transform; ///< the primary lattice's
+        /// Per lattice (Lattice order), in its index space: a box holding every leaf and active
+        /// tile, so every active sample; empty when the lattice has neither.
+        openvdb::CoordBBox bounds[2];
+        /// Per lattice: leaves per column of leaves along x, (origin x >> 3, leaves), ascending.
+        std::vector<std::pair<int, std::uint64_t>> leafColumns[2];
+        TreeNodeCounts nodes[2]; ///< per lattice: the tree's nodes
+        std::uint64_t wholeBytes = 0; ///< the heap a readVdb() of this volume's two grids takes
+        size_t gridIndex[2] = {0, 0}; ///< the grids' places in the file
+    };
+
+    /// @brief Check the whole file as readVdb() does (every count, offset and compressed chunk)
+    /// and learn its BCC volumes' names, classes, transforms and where their leaves are.
+    /// @details Reads each grid's topology once and drops it (so the check takes the largest
+    ///          tree's topology in memory, not its values).
+    /// @throw openvdb::IoError as readVdb() for a missing, damaged or unreadable file, and for
+    ///        a file written without grid offsets or with instanced grids (which can only be read
+    ///        whole); openvdb::ValueError for badly paired BCC grids, as readVdb()
+    explicit VdbSlabReader(const std::string& path);
+
+    const std::string& path() const { return mPath; }
+    const std::vector<Volume>& volumes() const { return mVolumes; }
+    /// The volume called @a name, or with an empty name the file's only one.
+    /// @throw openvdb::ValueError as VdbContents::bccVolume()
+    const Volume& volume(const std::string& name = {}) const;
+
+    /// @brief The voxels a slab read holds: on each lattice, x in [xmin, xmax] widened to
+    /// multiples of 128 (the lower internal nodes' size), so that a read never splits a node or
+    /// tile below the root's: every leaf and tile there is as stored.
+    static openvdb::CoordBBox slabBox(int xmin, int xmax);
+
+    /// @brief The heap readSlab(@a v, @a xmin, @a xmax) takes: both trees' nodes, their leaves'
+    /// values in slabBox() only, and the float copy of a double volume's.
+    std::uint64_t slabBytes(const Volume& v, int xmin, int xmax) const;
+
+    /// @brief Read the samples of @a v in slabBox(@a xmin, @a xmax) of each lattice; the rest
+    /// of the volume is not read (background, inactive).
+    /// @details The slab's memory (slabBytes()) is checked against the bound (MemoryBudget.h)
+    ///          before anything is read. The volume comes as float, as readVdb() gives it, with
+    ///          the volume's name, transforms and metadata.
+    /// @throw openvdb::IoError when the file has changed since it was checked (size or
+    ///        modification time) or cannot be read; NotEnoughMemoryError when the slab does not fit
+    BccFloatGrid readSlab(const Volume& v, int xmin, int xmax) const;
+
+private:
+    std::string mPath;
+    std::uint64_t mSize = 0;
+    std::timespec mModified{};
+    std::vector<Volume> mVolumes;
+};
+
+} // namespace bccvdb
