@@ -16,13 +16,32 @@ namespace tool {
 
 namespace {
 
+void readInMemory(const Action& a, ToolState& state, const std::string& path, VdbContents contents);
+
 /// With outofcore=on, or =auto (the default) when the file's BCC volumes would take more than a
 /// quarter of the memory that may be used: the volumes stay in the file, to be meshed slab by
-/// slab (MeshVdbFile.h). False when the file is read into memory instead.
+/// slab (MeshVdbFile.h). True when the file has been read (out of core, or, being small, whole);
+/// false when the caller is to read it whole.
 bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
 {
     const std::string mode = a.get("outofcore", "auto");
     if (mode == "off") return false;
+    const std::uint64_t room = memoryHeadroomBytes();
+    if (mode == "auto") {
+        // A file much smaller than the memory is read whole without walking it twice (its
+        // values would have to be packed more than 32 to 1 to take a quarter of the memory);
+        // one that still does not fit is refused by readVdb(), and then read out of core.
+        std::error_code ec;
+        const std::uint64_t bytes = std::uint64_t(fs::file_size(path, ec));
+        if (!ec && bytes <= room / 128) {
+            try {
+                readInMemory(a, state, path, readVdb(path));
+                return true;
+            } catch (const NotEnoughMemoryError&) {
+                // on, out of core
+            }
+        }
+    }
     std::shared_ptr<const VdbSlabReader> file;
     try {
         file = std::make_shared<const VdbSlabReader>(path);
@@ -38,7 +57,6 @@ bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
         chosen.push_back(&v);
         whole = saturatingAdd(whole, v.wholeBytes);
     }
-    const std::uint64_t room = memoryHeadroomBytes();
     if (mode == "auto" && (chosen.empty() || whole <= room / 4)) return false;
     if (chosen.empty()) {
         throw openvdb::ValueError(path + " has no BCC volume" + (want.empty() ? "" : " named '" + want + "'") +
@@ -53,23 +71,20 @@ bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
     }
     std::cout << "read " << path << " out of core: " << chosen.size() << " BCC volume(s) that would take "
               << formatBytes(whole) << " in memory" << (mode == "on" ? "" : ", more than a quarter of the " + formatBytes(room) + " that may be used")
-              << "; they are meshed slab by slab (-mesh ... -write FILE.ply)"
-              << "\n";
+              << "; they are meshed slab by slab (-mesh ... -write FILE.ply)";
+    if (file->cartesianGrids() > 0) {
+        std::cout << "; its " << file->cartesianGrids() << " Cartesian grid(s) are not read (outofcore=off reads everything)";
+    }
+    std::cout << "\n";
     return true;
 }
 
-void actionRead(const Action& a, ToolState& state)
+/// The volumes and grids of a .vdb file read whole.
+void readInMemory(const Action& a, ToolState& state, const std::string& path, VdbContents contents)
 {
-    if (a.files.size() != 1) throw UsageError("-read takes exactly one file");
-    const std::string path = a.files[0];
-    if (!fs::exists(path)) throw openvdb::IoError("cannot read " + path + ": no such file");
-    state.inputs.push_back(path);
-    const std::string ext = lowerExtension(path);
     const std::string stem = fs::path(path).stem().string();
-    if (ext == ".vdb") {
-        if (readOutOfCore(a, state, path)) return;
-        VdbContents contents = readVdb(path);
-        const std::string want = a.get("grid");
+    const std::string want = a.get("grid");
+    {
         // A BCC volume and a Cartesian grid of the same name are one volume with both lattices,
         // as -tobcc or -tocart made it before -write: BCC methods take the one, mc the other.
         std::vector<bool> joined(contents.cartesian.size(), false);
@@ -108,8 +123,14 @@ void actionRead(const Action& a, ToolState& state)
             if (!want.empty()) throw openvdb::LookupError(path + " has no volume named '" + want + "'");
             throw openvdb::ValueError(path + " holds no scalar grid");
         }
-        return;
     }
+}
+
+/// A .raw volume: its dimensions and type from the options or its name.
+void readRaw(const Action& a, ToolState& state, const std::string& path)
+{
+    const std::string ext = lowerExtension(path);
+    const std::string stem = fs::path(path).stem().string();
     if (ext != ".raw") {
         throw UsageError("-read: cannot tell the format of '" + path + "' (use .vdb or .raw)");
     }
@@ -136,6 +157,20 @@ void actionRead(const Action& a, ToolState& state)
         throw UsageError("-read: lattice=" + lattice + " is not cartesian or bcc");
     }
     state.volumes.push_back(std::move(v));
+}
+
+void actionRead(const Action& a, ToolState& state)
+{
+    if (a.files.size() != 1) throw UsageError("-read takes exactly one file");
+    const std::string path = a.files[0];
+    if (!fs::exists(path)) throw openvdb::IoError("cannot read " + path + ": no such file");
+    state.inputs.push_back(path);
+    if (lowerExtension(path) == ".vdb") {
+        if (readOutOfCore(a, state, path)) return;
+        readInMemory(a, state, path, readVdb(path));
+        return;
+    }
+    readRaw(a, state, path);
 }
 
 const ActionRegistration registration{10,

@@ -45,9 +45,10 @@ void writeDeferredMesh(const Action& a, ToolState& state, const std::string& pat
               << std::setprecision(3) << st.trianglesPerCell() << " triangles/cell, " << seconds(t0) << " s\n";
     std::cout.unsetf(std::ios::fixed);
     std::cout << "  out of core: " << r.slabs << " slabs of " << r.slabWidth << " anchors in " << r.reads
-              << " reads of the file, at most "
+              << " reads of the file (" << r.readSpan << " indices or more), at most "
               << r.mostSlabsHeld << " slab meshes held (" << formatBytes(r.mostHeldBytes) << "), largest slab read "
-              << formatBytes(r.mostSlabBytes) << "\n";
+              << formatBytes(r.mostSlabBytes) << "; seconds reading " << r.readSeconds << ", extracting "
+              << r.extractSeconds << ", merging " << r.mergeSeconds << ", normals and writing " << r.writeSeconds << "\n";
     if (st.weldedPoints > 0 || st.pointsKeptApart > 0) {
         std::cout << "  samples at the isovalue" << (opt.extraction.snap > 0.0 ? " or snapped onto: " : ": ")
                   << st.weldedPoints << " points merged into the samples' own, " << st.weldedTriangles
@@ -77,6 +78,13 @@ void actionWrite(const Action& a, ToolState& state)
         return;
     }
     if (state.volumes.empty()) throw UsageError("-write " + path + ": there is no volume yet");
+    for (const ToolVolume& v : state.volumes) {
+        // Its samples are not in memory; writing the others alone would lose it silently.
+        if (v.outOfCore) {
+            throw UsageError("-write " + path + ": '" + v.name + "' is read out of core (it does not fit in memory, "
+                             "or outofcore=on): only its mesh can be written, as .ply");
+        }
+    }
     if (ext == ".vdb") {
         const std::string lattice = a.get("lattice", "both");
         // Every grid in its own value type: double BCC pairs as double, Cartesian grids as read.

@@ -89,6 +89,8 @@ TEST(OutOfCore, ASlabReadHoldsTheFilesLeavesInItsBoxAndNothingElse)
     for (const auto& [x0, x1] : std::vector<std::pair<int, int>>{{-200, -150}, {-20, 5}, {100, 300}}) {
         const CoordBBox box = VdbSlabReader::slabBox(x0, x1);
         EXPECT_EQ(box.min().x() % 128, 0);
+        EXPECT_EQ((box.max().x() + 1) % 128, 0);
+        EXPECT_LT(box.max().x() - box.min().x(), x1 - x0 + 256);
         EXPECT_LE(box.min().x(), x0);
         EXPECT_GE(box.max().x(), x1);
         const BccFloatGrid slab = file.readSlab(v, x0, x1);

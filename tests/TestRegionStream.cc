@@ -8,11 +8,14 @@
 #include <bccvdb/extract/RegionStream.h>
 
 #include "TestUtil.h"
+#include "extract/SampleWeld.h" // samplePointIndexPosition: where a record's sample is
 
 #include <gtest/gtest.h>
 
 #include <openvdb/tools/LevelSetSphere.h>
 
+#include <cmath>
+#include <limits>
 #include <random>
 #include <sstream>
 
@@ -29,6 +32,7 @@ struct Streamed {
     ExtractionStats stats;
     size_t pieces = 0;
     size_t mostSlabsHeld = 0;
+    std::vector<std::int64_t> ends; ///< each piece's committedTo, but the last's
 };
 
 /// Slabs of @a width anchors along x that span the domain along y and z.
@@ -45,6 +49,7 @@ template <typename Extract> Streamed stream(const std::vector<CoordBBox>& boxes,
         EXPECT_EQ(p.firstPoint, s.mesh.points.size());
         EXPECT_GT(p.committedTo, committed);
         committed = p.committedTo;
+        if (p.committedTo != std::numeric_limits<std::int64_t>::max()) s.ends.push_back(p.committedTo);
         EXPECT_EQ(p.pointKeys.size(), p.points.size());
         s.mesh.points.insert(s.mesh.points.end(), p.points.begin(), p.points.end());
         for (const openvdb::Vec3I& t : p.triangles) {
@@ -95,6 +100,20 @@ std::vector<Streamed> expectStreamIsTheWhole(const BccGrid<TreeT>& g, double iso
             [&](const CoordBBox& b) { return extractRegion(g, b, iso, m, counting); }));
         expectSame(out.back(), whole, what + " " + methodName(m) + ", slabs of " + std::to_string(w));
     }
+    // No piece ends within 16 indices of a point on (or snapped onto) a sample: the records of
+    // the whole domain's region mesh are every such point (RegionStream.cc, kFreeBand).
+    const RegionMesh all = extractRegion(g, regionDomain(g, m), iso, m, o);
+    size_t tooNear = 0;
+    for (const Streamed& st : out) {
+        for (std::int64_t end : st.ends) {
+            EXPECT_EQ(end % 8, 0) << what;
+            for (const RegionSamplePoint& r : all.samplePoints) {
+                const double x = detail::samplePointIndexPosition(r.sample).x();
+                if (std::abs(x - double(end)) <= 16.0) ++tooNear;
+            }
+        }
+    }
+    EXPECT_EQ(tooNear, 0u) << what << ": a piece ended within 16 indices of a welded or snapped point";
     return out;
 }
 

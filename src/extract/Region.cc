@@ -187,52 +187,48 @@ struct PartEntry {
     }
 };
 
-void checkParts(const std::vector<RegionMesh>& parts)
+} // namespace
+
+void detail::checkRegionMesh(const RegionMesh& b, const RegionMesh& a, size_t i)
 {
-    const RegionMesh& a = parts.front();
-    for (size_t i = 0; i < parts.size(); ++i) {
-        const RegionMesh& b = parts[i];
-        std::ostringstream os;
-        os << "cannot merge region meshes: part " << i << " (region " << b.region << ") ";
-        const bool sameTransform = (a.transform && b.transform) ? *a.transform == *b.transform
-                                                                : (!a.transform && !b.transform);
-        if (b.method != a.method || !(b.isovalue == a.isovalue) || b.boundary != a.boundary ||
-            b.weldSamplePoints != a.weldSamplePoints || !(b.snap == a.snap) || !sameTransform) {
-            os << "was extracted with " << methodName(b.method) << " at isovalue " << b.isovalue
-               << ", boundary " << boundaryName(b.boundary) << ", weld "
-               << (b.weldSamplePoints ? "on" : "off") << ", snap " << b.snap
-               << (sameTransform ? "" : ", another transform") << "; part 0 with "
-               << methodName(a.method) << " at isovalue " << a.isovalue << ", boundary "
-               << boundaryName(a.boundary) << ", weld " << (a.weldSamplePoints ? "on" : "off")
-               << ", snap " << a.snap;
+    std::ostringstream os;
+    os << "cannot merge region meshes: part " << i << " (region " << b.region << ") ";
+    const bool sameTransform = (a.transform && b.transform) ? *a.transform == *b.transform
+                                                            : (!a.transform && !b.transform);
+    if (b.method != a.method || !(b.isovalue == a.isovalue) || b.boundary != a.boundary ||
+        b.weldSamplePoints != a.weldSamplePoints || !(b.snap == a.snap) || !sameTransform) {
+        os << "was extracted with " << methodName(b.method) << " at isovalue " << b.isovalue
+           << ", boundary " << boundaryName(b.boundary) << ", weld "
+           << (b.weldSamplePoints ? "on" : "off") << ", snap " << b.snap
+           << (sameTransform ? "" : ", another transform") << "; part 0 with "
+           << methodName(a.method) << " at isovalue " << a.isovalue << ", boundary "
+           << boundaryName(a.boundary) << ", weld " << (a.weldSamplePoints ? "on" : "off")
+           << ", snap " << a.snap;
+        OPENVDB_THROW(openvdb::ValueError, os.str());
+    }
+    if (b.pointKeys.size() != b.mesh.points.size() ||
+        b.triangleAnchors.size() != b.mesh.triangles.size() || !b.mesh.quads.empty()) {
+        os << "has " << b.mesh.points.size() << " points and " << b.mesh.triangles.size()
+           << " triangles" << (b.mesh.quads.empty() ? "" : " and quads") << " but "
+           << b.pointKeys.size() << " point keys and " << b.triangleAnchors.size()
+           << " triangle anchors";
+        OPENVDB_THROW(openvdb::ValueError, os.str());
+    }
+    const size_t np = b.mesh.points.size();
+    for (const openvdb::Vec3I& t : b.mesh.triangles) {
+        if (t[0] >= np || t[1] >= np || t[2] >= np) {
+            os << "has a triangle " << t << " indexing beyond its " << np << " points";
             OPENVDB_THROW(openvdb::ValueError, os.str());
         }
-        if (b.pointKeys.size() != b.mesh.points.size() ||
-            b.triangleAnchors.size() != b.mesh.triangles.size() || !b.mesh.quads.empty()) {
-            os << "has " << b.mesh.points.size() << " points and " << b.mesh.triangles.size()
-               << " triangles" << (b.mesh.quads.empty() ? "" : " and quads") << " but "
-               << b.pointKeys.size() << " point keys and " << b.triangleAnchors.size()
-               << " triangle anchors";
+    }
+    for (const RegionSamplePoint& r : b.samplePoints) {
+        if (r.point >= np) {
+            os << "has a sample record of point " << r.point << " beyond its " << np
+               << " points";
             OPENVDB_THROW(openvdb::ValueError, os.str());
-        }
-        const size_t np = b.mesh.points.size();
-        for (const openvdb::Vec3I& t : b.mesh.triangles) {
-            if (t[0] >= np || t[1] >= np || t[2] >= np) {
-                os << "has a triangle " << t << " indexing beyond its " << np << " points";
-                OPENVDB_THROW(openvdb::ValueError, os.str());
-            }
-        }
-        for (const RegionSamplePoint& r : b.samplePoints) {
-            if (r.point >= np) {
-                os << "has a sample record of point " << r.point << " beyond its " << np
-                   << " points";
-                OPENVDB_THROW(openvdb::ValueError, os.str());
-            }
         }
     }
 }
-
-} // namespace
 
 ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, MergedRegionKeys* keysOut)
 {
@@ -241,7 +237,7 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
     if (parts.size() > std::numeric_limits<std::uint32_t>::max()) {
         OPENVDB_THROW(openvdb::ValueError, "cannot merge more than 2^32 - 1 region meshes");
     }
-    checkParts(parts);
+    for (size_t i = 0; i < parts.size(); ++i) checkRegionMesh(parts[i], parts.front(), i);
     const RegionMesh& first = parts.front();
     ExtractionStats& st = result.stats;
     std::uint64_t allPoints = 0, allTriangles = 0;

@@ -4,6 +4,7 @@
 
 #include <bccvdb/extract/Region.h>
 
+#include <cstddef>
 #include <cstdint>
 #include <utility>
 #include <vector>
@@ -18,6 +19,11 @@ struct MergedRegionKeys {
     /// Per merge the weld undid: the key of its sample's first point, and the points kept apart.
     std::vector<std::pair<std::uint64_t, std::uint32_t>> keptApart;
 };
+
+/// @brief Refuse a part (@a index) that disagrees with @a first on the method, isovalue,
+/// boundary rule, weld, snap or transform, or whose arrays do not match its mesh.
+/// @throw openvdb::ValueError naming the part and what is wrong
+void checkRegionMesh(const RegionMesh& part, const RegionMesh& first, size_t index);
 
 /// mergeRegionMeshes() in the caller's task arena, and with @a keys (when given) filled in.
 ExtractionResult mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, MergedRegionKeys* keys);

@@ -99,6 +99,7 @@ RegionMeshStream::RegionMeshStream(Sink sink, int threads) : mSink(std::move(sin
 
 std::int64_t RegionMeshStream::committedTo() const
 {
+    if (mFinished) return std::numeric_limits<std::int64_t>::max();
     return mAnyCommitted ? mCommitted * 8 : std::numeric_limits<std::int64_t>::min();
 }
 
@@ -125,26 +126,11 @@ void RegionMeshStream::push(RegionMesh slab)
             OPENVDB_THROW(openvdb::ValueError, os.str());
         }
     }
-    if (mStarted) {
-        // The merge checks the same when it runs; saying it here names the slab at once.
-        const RegionMesh& a = mSettings;
-        const bool sameTransform = (a.transform && slab.transform) ? *a.transform == *slab.transform
-                                                                   : (!a.transform && !slab.transform);
-        if (slab.method != a.method || !(slab.isovalue == a.isovalue) || slab.boundary != a.boundary ||
-            slab.weldSamplePoints != a.weldSamplePoints || !(slab.snap == a.snap) || !sameTransform) {
-            std::ostringstream os;
-            os << "the streamed slab " << r << " was extracted with other settings than the first ("
-               << methodName(slab.method) << " at isovalue " << slab.isovalue << ", boundary "
-               << boundaryName(slab.boundary) << ", weld " << (slab.weldSamplePoints ? "on" : "off")
-               << ", snap " << slab.snap << (sameTransform ? "" : ", another transform") << "; the first: "
-               << methodName(a.method) << " at isovalue " << a.isovalue << ", boundary "
-               << boundaryName(a.boundary) << ", weld " << (a.weldSamplePoints ? "on" : "off") << ", snap "
-               << a.snap << ")";
-            OPENVDB_THROW(openvdb::ValueError, os.str());
-        }
-    } else {
-        mSettings = trimmed(slab, 0, 0); // the settings, no mesh
-    }
+    // The merge checks the same when it runs; here it is checked before the slab is trimmed,
+    // and names the slab as it comes.
+    checkRegionMesh(slab, mStarted ? mSettings : slab, mSlabs);
+    if (!mStarted) mSettings = trimmed(slab, 0, 0); // the settings, no mesh
+    ++mSlabs;
     mStarted = true;
     mLast = r;
     // The merge sums these from the parts; here each slab counts once, as it comes.
@@ -302,10 +288,15 @@ void RegionMeshStream::commit(std::int64_t blockX, bool last)
     }
     mPoints += i1 - i0;
     mTriangles += piece.triangles.size();
-    mCommitted = to;
     mAnyCommitted = true;
-    // Slabs are kept while they hold triangles within three blocks of the next piece.
-    while (!mWindow.empty() && std::int64_t(mWindow.front().mesh.region.max().x()) < to * 8 - 24) mWindow.pop_front();
+    if (last) {
+        mFinished = true;
+        mWindow.clear();
+    } else {
+        mCommitted = to;
+        // Slabs are kept while they hold triangles within three blocks of the next piece.
+        while (!mWindow.empty() && std::int64_t(mWindow.front().mesh.region.max().x()) < to * 8 - 24) mWindow.pop_front();
+    }
     mSink(piece);
 }
 
@@ -314,7 +305,6 @@ ExtractionStats RegionMeshStream::finish()
     if (mFinished) OPENVDB_THROW(openvdb::ValueError, "the mesh stream is finished already");
     if (mStarted) commit(0, true);
     mFinished = true;
-    mWindow.clear();
     mStats.points = mPoints;
     mStats.triangles = mTriangles;
     return mStats;

@@ -423,7 +423,12 @@ SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>&
 
     // Compact the triangles, then the points, keeping their order.
     size_t out = 0;
-    if (trace) trace->compacted = true;
+    if (trace) {
+        checkAllocation(saturatingMul(saturatingAdd(np, nt), sizeof(std::uint32_t)), what + " (what it keeps)");
+        trace->compacted = true;
+        trace->keptTriangles.reserve(nt);
+        trace->keptPoints.reserve(np);
+    }
     for (size_t t = 0; t < nt; ++t) {
         if (!keepAll[t]) continue;
         if (trace) trace->keptTriangles.push_back(std::uint32_t(t));

@@ -278,8 +278,11 @@ public:
                         descriptors.push_back(gd);
                         continue;
                     }
-                    // Leaves outside the box are skipped, not read (LeafNode::readBuffers).
-                    streamMetadata->setSeekable(true);
+                    // Leaves outside the box are unpacked into a scratch buffer and dropped
+                    // (LeafNode::readBuffers). The stream is not marked seekable: OpenVDB would
+                    // then seek over them by the sizes in the grid's delayed-load metadata,
+                    // which the layout check does not verify (it checks the chunks' own sizes,
+                    // which the unpacking reads).
                     readGrid(grid, gd, is, *box);
                 } else {
                     readGrid(grid, gd, is);
@@ -655,25 +658,40 @@ namespace bccvdb {
 
 namespace {
 
-std::timespec modifiedTime(const std::string& path, std::uint64_t& size)
+/// What names the file at @a path now: device, inode, size and times (fstat of the opened file).
+VdbSlabReader::FileIdentity fileIdentity(const std::string& path)
 {
+    const int fd = ::open(path.c_str(), O_RDONLY | O_CLOEXEC);
+    if (fd < 0) readFailed(path, "cannot open it: " + io_detail::errorText(errno));
     struct stat st;
-    if (::stat(path.c_str(), &st) != 0) {
-        readFailed(path, std::string("cannot stat it: ") + std::strerror(errno));
-    }
-    size = std::uint64_t(st.st_size);
-    return st.st_mtim;
-}
-
-/// Leaves of @a columns whose column lies in [lo, hi] (columns of 8 along x).
-std::uint64_t leavesIn(const std::vector<std::pair<int, std::uint64_t>>& columns, int lo, int hi)
-{
-    std::uint64_t n = 0;
-    for (const auto& c : columns) n += (c.first >= lo && c.first <= hi) ? c.second : 0;
-    return n;
+    const int r = ::fstat(fd, &st);
+    const int err = errno;
+    ::close(fd);
+    if (r != 0) readFailed(path, "cannot stat it: " + io_detail::errorText(err));
+    VdbSlabReader::FileIdentity id;
+    id.device = std::uint64_t(st.st_dev);
+    id.inode = std::uint64_t(st.st_ino);
+    id.size = std::uint64_t(st.st_size);
+    id.modified = st.st_mtim;
+    id.changed = st.st_ctim;
+    return id;
 }
 
 } // namespace
+
+bool VdbSlabReader::FileIdentity::operator==(const FileIdentity& o) const
+{
+    return device == o.device && inode == o.inode && size == o.size && modified.tv_sec == o.modified.tv_sec &&
+           modified.tv_nsec == o.modified.tv_nsec && changed.tv_sec == o.changed.tv_sec &&
+           changed.tv_nsec == o.changed.tv_nsec;
+}
+
+std::uint64_t VdbSlabReader::leavesInColumns(const Volume& v, int lattice, int xmin, int xmax)
+{
+    std::uint64_t n = 0;
+    for (const auto& c : v.leafColumns[lattice]) n += (c.first >= (xmin >> 3) && c.first <= (xmax >> 3)) ? c.second : 0;
+    return n;
+}
 
 VdbSlabReader::VdbSlabReader(const std::string& path) : mPath(path)
 {
@@ -682,7 +700,7 @@ VdbSlabReader::VdbSlabReader(const std::string& path) : mPath(path)
         const io_detail::ReadableFile file(path, "cannot read VDB file");
         if (file.size() == 0) file.fail("the file is empty");
     }
-    mModified = modifiedTime(path, mSize);
+    mIdentity = fileIdentity(path);
     openvdb::GridPtrVec grids;
     std::vector<std::streamoff> gridsAt;
     openvdb::MetaMap meta;
@@ -690,7 +708,12 @@ VdbSlabReader::VdbSlabReader(const std::string& path) : mPath(path)
     try {
         std::ifstream file(path, std::ios::in | std::ios::binary);
         if (!file) readFailed(path, "cannot open it");
-        const detail::VdbLayout layout = detail::checkVdbLayout(file, mSize);
+        // The opened file's size, which a rename since the stat above cannot change.
+        file.seekg(0, std::ios::end);
+        const std::streamoff bytes = file.tellg();
+        if (bytes < 0 || std::uint64_t(bytes) != mIdentity.size) readFailed(path, "it changed while it was opened");
+        file.seekg(0);
+        const detail::VdbLayout layout = detail::checkVdbLayout(file, mIdentity.size);
         if (!layout.problem.empty()) readFailed(path, layout.problem);
         trees = layout.trees;
         // Each grid's topology, one at a time, clipped to nothing: the transforms, metadata
@@ -720,6 +743,7 @@ VdbSlabReader::VdbSlabReader(const std::string& path) : mPath(path)
     }
     if (trees.size() != grids.size()) readFailed(path, "its grids and trees do not match (instances?)");
     const VdbContents contents = pairGrids(grids, gridsAt, meta, path); // the same refusals as readVdb()
+    mCartesianGrids = contents.cartesian.size();
     for (size_t b = 0; b < contents.bcc.size(); ++b) {
         Volume v;
         v.name = contents.bcc[b].name();
@@ -760,11 +784,11 @@ const VdbSlabReader::Volume& VdbSlabReader::volume(const std::string& name) cons
 
 openvdb::CoordBBox VdbSlabReader::slabBox(int xmin, int xmax)
 {
-    // Multiples of 128 (a lower internal node's side), and every y and z bccvdb reads.
-    constexpr int kNode = 128, kAll = 1 << 30;
-    const int lo = int(std::int64_t(std::floor(double(xmin) / kNode)) * kNode);
-    const int hi = int(std::int64_t(std::floor(double(xmax) / kNode) + 1) * kNode - 1);
-    return openvdb::CoordBBox(openvdb::Coord(lo, -kAll, -kAll), openvdb::Coord(hi, kAll, kAll));
+    // Whole lower nodes, and every y and z bccvdb reads.
+    const int unit = 128, all = 1 << 30;
+    const int lo = int(std::int64_t(std::floor(double(xmin) / unit)) * unit);
+    const int hi = int(std::int64_t(std::floor(double(xmax) / unit) + 1) * unit - 1);
+    return openvdb::CoordBBox(openvdb::Coord(lo, -all, -all), openvdb::Coord(hi, all, all));
 }
 
 std::uint64_t VdbSlabReader::slabBytes(const Volume& v, int xmin, int xmax) const
@@ -773,7 +797,7 @@ std::uint64_t VdbSlabReader::slabBytes(const Volume& v, int xmin, int xmax) cons
     std::uint64_t bytes = 0;
     for (int l = 0; l < 2; ++l) {
         const TreeNodeCounts& n = v.nodes[l];
-        const std::uint64_t kept = leavesIn(v.leafColumns[l], box.min().x() >> 3, box.max().x() >> 3);
+        const std::uint64_t kept = leavesInColumns(v, l, box.min().x(), box.max().x());
         // Every node as OpenVDB's readTopology makes it (a leaf without its values), then the
         // values of the leaves in the box, and their float copy for a double volume.
         const std::uint64_t values = v.isDouble ? TreeNodeBytes<openvdb::DoubleTree>::leaf - sizeof(openvdb::DoubleTree::LeafNodeType)
@@ -790,11 +814,9 @@ std::uint64_t VdbSlabReader::slabBytes(const Volume& v, int xmin, int xmax) cons
 
 BccFloatGrid VdbSlabReader::readSlab(const Volume& v, int xmin, int xmax) const
 {
-    std::uint64_t size = 0;
-    const std::timespec modified = modifiedTime(mPath, size);
-    if (size != mSize || modified.tv_sec != mModified.tv_sec || modified.tv_nsec != mModified.tv_nsec) {
-        readFailed(mPath, "it has changed since it was checked");
-    }
+    // Another file under the name, or this one written since (size, times, inode): the check
+    // no longer holds for it.
+    if (!(fileIdentity(mPath) == mIdentity)) readFailed(mPath, "it has changed since it was checked");
     std::ostringstream what;
     what << "reading x " << xmin << " to " << xmax << " of BCC volume '" << v.name << "' from '" << mPath << "'";
     checkAllocation(slabBytes(v, xmin, xmax), what.str());

@@ -10,6 +10,7 @@
 #include <bccvdb/io/PlyStreamWriter.h>
 
 #include <algorithm>
+#include <chrono>
 #include <deque>
 #if defined(__GLIBC__)
 #include <malloc.h>
@@ -27,19 +28,23 @@ namespace {
 /// alignment, 16 for the two blocks.
 constexpr int kSlabHalo = 24;
 
-/// A planning figure for a slab's region mesh, per leaf of the slab (both lattices): a level
-/// set's band puts about 300 MMH and 700 MT triangles in a leaf's worth of samples, at about
-/// 32 bytes a triangle with its points, keys and records.
-constexpr std::uint64_t kMeshBytesPerLeaf = 24 << 10;
+/// A planning figure for a slab's region mesh, per leaf of the slab (both lattices): measured
+/// 3.7 KiB for MMH on a level-set sphere (RegionMeshStream::heldBytes()); MT makes 2.2 times the
+/// triangles.
+constexpr std::uint64_t kMeshBytesPerLeaf = 8 << 10;
 
-std::uint64_t leavesInSlab(const VdbSlabReader::Volume& v, int x0, int x1)
+/// Adds the time it lives to a sum of seconds.
+struct Stopwatch {
+    double& sum;
+    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
+    explicit Stopwatch(double& s) : sum(s) {}
+    ~Stopwatch() { sum += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
+};
+
+/// Leaves (both lattices) in the columns of leaves that x in [x0, x1] meets.
+std::uint64_t leavesInColumns(const VdbSlabReader::Volume& v, int x0, int x1)
 {
-    const openvdb::CoordBBox box = VdbSlabReader::slabBox(x0, x1);
-    std::uint64_t n = 0;
-    for (int l = 0; l < 2; ++l) {
-        for (const auto& c : v.leafColumns[l]) n += (c.first >= (box.min().x() >> 3) && c.first <= (box.max().x() >> 3)) ? c.second : 0;
-    }
-    return n;
+    return VdbSlabReader::leavesInColumns(v, 0, x0, x1) + VdbSlabReader::leavesInColumns(v, 1, x0, x1);
 }
 
 std::vector<openvdb::CoordBBox> slabsOf(const openvdb::CoordBBox& domain, int width)
@@ -51,21 +56,63 @@ std::vector<openvdb::CoordBBox> slabsOf(const openvdb::CoordBBox& domain, int wi
     return partitionRegion(d, openvdb::Coord(width, d.dim().y(), d.dim().z()));
 }
 
-/// The widest slab whose read and mesh, a few at a time, are expected to fit in half the memory.
-int chooseSlabWidth(const VdbSlabReader& file, const VdbSlabReader::Volume& v, const openvdb::CoordBBox& domain)
+/// Reads span at least this many indices along x (they are widened to whole lower nodes,
+/// VdbSlabReader::slabBox(), so narrow slabs share them anyway).
+constexpr int kMinReadSpan = 128;
+
+/// How the volume is cut: slabs of @a width anchors along x, and reads of the file that span at
+/// least @a readSpan indices (a read builds the trees' whole topology and unpacks every leaf,
+/// VdbSlabReader, so slabs share reads as wide as the memory allows).
+struct SlabPlan {
+    int width = 0;
+    int readSpan = 0;
+    /// What is read for the slab of anchors [x0, x1] when a new read is needed: its samples and
+    /// halo, and on to the read span.
+    std::pair<int, int> read(int x0, int x1) const
+    {
+        return {x0 - kSlabHalo, std::max(x1 + kSlabHalo, x0 - kSlabHalo + readSpan - 1)};
+    }
+};
+
+/// What meshing the slab @a s is expected to hold at most under @a plan: the read in progress
+/// (the topology while it reads, then its own leaves; the read before it goes first) and the
+/// meshes of the slabs the merge holds (about 56 indices and one at each end, RegionStream.h),
+/// each as large as this one's, and half again while a piece is merged (the trimmed copies and
+/// the merged piece).
+std::uint64_t expectedPeak(const VdbSlabReader& file, const VdbSlabReader::Volume& v, const openvdb::CoordBBox& s,
+    const SlabPlan& plan)
+{
+    const auto [x0, x1] = plan.read(s.min().x(), s.max().x());
+    const std::uint64_t slabs = (56 + std::uint64_t(plan.width) - 1) / std::uint64_t(plan.width) + 2;
+    const std::uint64_t meshes =
+        saturatingMul(leavesInColumns(v, s.min().x(), s.max().x()), saturatingMul(kMeshBytesPerLeaf, slabs)) * 3 / 2;
+    return saturatingAdd(file.slabBytes(v, x0, x1), meshes);
+}
+
+/// The widest slabs (of 1024, 512, ..., 8 anchors, or @a width when given) and then the widest
+/// reads whose expected peak fits in half the memory that may be used (MemoryBudget.h).
+SlabPlan planSlabs(const VdbSlabReader& file, const VdbSlabReader::Volume& v, const openvdb::CoordBBox& domain, int width)
 {
     const std::uint64_t room = memoryHeadroomBytes() / 2;
-    for (int w = 1024; w > 8; w /= 2) {
-        std::uint64_t worst = 0;
-        for (const openvdb::CoordBBox& s : slabsOf(domain, w)) {
-            const int x0 = s.min().x() - kSlabHalo, x1 = s.max().x() + kSlabHalo;
-            const std::uint64_t held = saturatingAdd(saturatingMul(3, file.slabBytes(v, x0, x1)),
-                saturatingMul(leavesInSlab(v, x0, x1), saturatingMul(kMeshBytesPerLeaf, 56 / std::uint64_t(w) + 3)));
-            worst = std::max(worst, held);
-        }
-        if (worst <= room) return w;
+    auto worst = [&](const SlabPlan& plan) {
+        std::uint64_t w = 0;
+        for (const openvdb::CoordBBox& s : slabsOf(domain, plan.width)) w = std::max(w, expectedPeak(file, v, s, plan));
+        return w;
+    };
+    std::vector<int> widths = {width};
+    if (width == 0) widths = {1024, 512, 256, 128, 64, 32, 16, 8};
+    SlabPlan plan;
+    for (int w : widths) {
+        plan = {w, std::max(w + 2 * kSlabHalo, kMinReadSpan)};
+        if (worst(plan) <= room) break;
     }
-    return 8;
+    const int all = domain.dim().x() + 2 * kSlabHalo;
+    for (int span : {all, 4096, 2048, 1024, 512, 384, 256, 192}) {
+        if (span <= plan.readSpan) break;
+        const SlabPlan wider{plan.width, span};
+        if (worst(wider) <= room) return wider;
+    }
+    return plan;
 }
 
 } // namespace
@@ -83,7 +130,9 @@ OutOfCoreResult meshVdbFileToPly(const VdbSlabReader& file, const VdbSlabReader:
     OutOfCoreResult result;
     const openvdb::CoordBBox domain = regionDomain(v.bounds[0], v.bounds[1], method);
     if (domain.empty()) OPENVDB_THROW(openvdb::ValueError, "'" << v.name << "' is empty");
-    result.slabWidth = options.slabWidth > 0 ? options.slabWidth : chooseSlabWidth(file, v, domain);
+    const SlabPlan plan = planSlabs(file, v, domain, options.slabWidth);
+    result.slabWidth = plan.width;
+    result.readSpan = plan.readSpan;
     const std::vector<openvdb::CoordBBox> slabs = slabsOf(domain, result.slabWidth);
     result.slabs = slabs.size();
 
@@ -95,8 +144,8 @@ OutOfCoreResult meshVdbFileToPly(const VdbSlabReader& file, const VdbSlabReader:
     inputs.push_back(file.path()); // never written over, whatever the caller says
     PlyStreamWriter ply(plyPath, normals, options.binary, inputs, options.extraction.interrupter);
 
-    // The slabs' samples, while their points may still come (for the normals). Reads are whole
-    // lower nodes along x (VdbSlabReader::slabBox()), so narrow slabs share one.
+    // The slabs' samples, while their points may still come (for the normals). Slabs share
+    // reads (SlabPlan).
     struct HeldSlab {
         int x0, x1;
         std::shared_ptr<const BccFloatGrid> grid;
@@ -106,8 +155,10 @@ OutOfCoreResult meshVdbFileToPly(const VdbSlabReader& file, const VdbSlabReader:
     std::deque<HeldSlab> held;
     bool anyValue = false;
     float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
+    double tRead = 0, tExtract = 0, tPush = 0, tSink = 0;
     RegionMeshStream stream(
         [&](StreamedMeshPiece& piece) {
+            const Stopwatch timing(tSink); // normals and writing
             std::vector<openvdb::Vec3s> n;
             if (normals) {
                 // Runs of points by slab (keys ascend, and so do their samples' x).
@@ -135,15 +186,38 @@ OutOfCoreResult meshVdbFileToPly(const VdbSlabReader& file, const VdbSlabReader:
     progress.beginStage(0.0, 1.0, slabs.size());
     for (size_t k = 0; k < slabs.size(); ++k) {
         const openvdb::CoordBBox& s = slabs[k];
-        const int x0 = s.min().x() - kSlabHalo, x1 = s.max().x() + kSlabHalo;
-        result.mostSlabBytes = std::max(result.mostSlabBytes, file.slabBytes(v, x0, x1));
         try {
             // Held before the merge runs: the pieces it hands on may hold this slab's points.
-            const openvdb::CoordBBox box = VdbSlabReader::slabBox(x0, x1);
-            if (!lastRead || !lastBox.isInside(box)) {
+            const openvdb::CoordBBox needed =
+                VdbSlabReader::slabBox(s.min().x() - kSlabHalo, s.max().x() + kSlabHalo);
+            if (!lastRead || !lastBox.isInside(needed)) {
+                auto [x0, x1] = plan.read(s.min().x(), s.max().x());
+                // Started early enough for the points still waiting for their normals (those of
+                // the held slabs whose edges' samples lie at or beyond committedTo, within a
+                // few indices of which the gradient reads), so that the read before can go now.
+                // (Only as far back as the read's first lower node: further, it would read one
+                // more; then the read before stays until its points are done.)
+                bool covers = !normals || held.empty();
+                if (!covers) {
+                    const std::int64_t from = std::max<std::int64_t>(stream.committedTo(), held.front().x0) - 8;
+                    if (from >= VdbSlabReader::slabBox(x0, x1).min().x()) {
+                        x0 = int(std::min<std::int64_t>(from, x0));
+                        covers = true;
+                    }
+                }
+                if (covers) {
+                    for (HeldSlab& h : held) h.grid.reset();
+                }
                 lastRead.reset(); // before the next read, whose memory check counts what is held
-                lastRead = std::make_shared<const BccFloatGrid>(file.readSlab(v, x0, x1));
-                lastBox = box;
+                result.mostSlabBytes = std::max(result.mostSlabBytes, file.slabBytes(v, x0, x1));
+                {
+                    const Stopwatch timing(tRead);
+                    lastRead = std::make_shared<const BccFloatGrid>(file.readSlab(v, x0, x1));
+                }
+                lastBox = VdbSlabReader::slabBox(x0, x1);
+                if (covers) {
+                    for (HeldSlab& h : held) h.grid = lastRead;
+                }
                 ++result.reads;
                 if (lastRead->activeSampleCount() > 0) {
                     const std::pair<float, float> r = lastRead->valueRange();
@@ -154,12 +228,19 @@ OutOfCoreResult meshVdbFileToPly(const VdbSlabReader& file, const VdbSlabReader:
             }
             held.push_back({s.min().x(), s.max().x(), lastRead});
             const BccFloatGrid& grid = *lastRead;
-            RegionMesh part = extractRegion(grid, s, iso, method, regionOpt);
+            RegionMesh part;
+            {
+                const Stopwatch timing(tExtract);
+                part = extractRegion(grid, s, iso, method, regionOpt);
+            }
             if (!normals) held.pop_back();
-            stream.push(std::move(part));
+            {
+                const Stopwatch timing(tPush); // the merges, and the sink's normals and writing
+                stream.push(std::move(part));
+            }
         } catch (const NotEnoughMemoryError& e) {
-            // The merge normally holds the slabs of about 80 indices (RegionStream.h); more
-            // means it is waiting for a free plane, and that is what to say.
+            // The merge normally holds about 56 indices of slabs and one at each end
+            // (RegionStream.h); more means it is waiting for a free plane: say so.
             if (std::uint64_t(stream.heldSlabs()) * std::uint64_t(result.slabWidth) <= 96 + 2 * std::uint64_t(result.slabWidth)) throw;
             std::ostringstream os;
             os << errorMessage(e) << " (meshing '" << v.name << "' out of core, the merge was holding " << stream.heldSlabs()
@@ -169,16 +250,24 @@ OutOfCoreResult meshVdbFileToPly(const VdbSlabReader& file, const VdbSlabReader:
             throw NotEnoughMemoryError(os.str());
         }
 #if defined(__GLIBC__)
-        // The memory bound is checked against what the process holds (its resident set), and
-        // glibc keeps what a slab freed unless asked to give it back.
-        malloc_trim(0);
+        // Under a bound (max_memory=), which is checked against what the process holds (its
+        // resident set), what a slab freed must go back: glibc keeps it otherwise. Without one
+        // it is kept, for the next read's topology to reuse (faulting in fresh pages is slow).
+        if (maxMemory() != 0) malloc_trim(0);
 #endif
         result.mostSlabsHeld = std::max(result.mostSlabsHeld, stream.heldSlabs());
         result.mostHeldBytes = std::max(result.mostHeldBytes, stream.heldBytes());
         progress.advance();
     }
     lastRead.reset();
-    result.stats = stream.finish();
+    {
+        const Stopwatch timing(tPush);
+        result.stats = stream.finish();
+    }
+    result.readSeconds = tRead;
+    result.extractSeconds = tExtract;
+    result.writeSeconds = tSink;
+    result.mergeSeconds = std::max(0.0, tPush - tSink);
     progress.finish();
     if (anyValue) {
         result.valueMin = lo;
@@ -192,7 +281,10 @@ OutOfCoreResult meshVdbFileToPly(const VdbSlabReader& file, const VdbSlabReader:
            << "': there is no surface";
         OPENVDB_THROW(openvdb::ValueError, os.str());
     }
-    ply.commit();
+    {
+        const Stopwatch timing(result.writeSeconds); // the header and the records into place
+        ply.commit();
+    }
     return result;
 }
 

@@ -75,8 +75,8 @@ public:
     std::uint64_t heldBytes() const;
     /// Slabs held.
     size_t heldSlabs() const { return mWindow.size(); }
-    /// The x below which the mesh has been handed on (StreamedMeshPiece::committedTo), or the
-    /// smallest int64 before the first piece.
+    /// The x below which the mesh has been handed on (StreamedMeshPiece::committedTo): the
+    /// smallest int64 before the first piece, the largest after finish().
     std::int64_t committedTo() const;
 
 private:
@@ -100,6 +100,7 @@ private:
     bool mAnyCommitted = false;
     openvdb::CoordBBox mLast;    ///< the last slab's region
     RegionMesh mSettings;        ///< the first slab's settings (and no mesh)
+    size_t mSlabs = 0;           ///< pushed so far
     std::vector<std::pair<std::uint64_t, std::uint64_t>> mSeam; ///< key → index, block mCommitted - 1
     std::vector<Pending> mPending;
     std::uint64_t mPoints = 0, mTriangles = 0;

@@ -2,7 +2,7 @@
 // memory (issue 14, docs/regions.md "Out of core"). The file is checked once, as readVdb()
 // checks it; each slab is then read with OpenVDB's clipped read, which skips the leaves outside
 // it in the file instead of reading them, so a slab costs the trees' topology (every node but
-// the leaves' values) and its own leaves. (Implemented in src/io/VdbIO.cc, beside readVdb(),
+// the leaves' values) while it is read, and its own leaves and nodes once it is. (Implemented in src/io/VdbIO.cc, beside readVdb(),
 // whose reader and pairing it shares.)
 //
 // @code
@@ -44,6 +44,17 @@ public:
         size_t gridIndex[2] = {0, 0}; ///< the grids' places in the file
     };
 
+    /// The file as the check saw it (fstat): a read of another is refused.
+    struct FileIdentity {
+        std::uint64_t device = 0, inode = 0, size = 0;
+        std::timespec modified{}, changed{};
+        bool operator==(const FileIdentity& o) const;
+    };
+
+    /// Leaves of @a lattice (0 primary, 1 secondary) in the columns of leaves that x in
+    /// [@a xmin, @a xmax] meets (from Volume::leafColumns).
+    static std::uint64_t leavesInColumns(const Volume& v, int lattice, int xmin, int xmax);
+
     /// @brief Check the whole file as readVdb() does (every count, offset and compressed chunk)
     /// and learn its BCC volumes' names, classes, transforms and where their leaves are.
     /// @details Reads each grid's topology once and drops it (so the check takes the largest
@@ -55,17 +66,22 @@ public:
 
     const std::string& path() const { return mPath; }
     const std::vector<Volume>& volumes() const { return mVolumes; }
+    /// Grids of the file that are not part of a BCC volume (never read by this reader).
+    size_t cartesianGrids() const { return mCartesianGrids; }
     /// The volume called @a name, or with an empty name the file's only one.
     /// @throw openvdb::ValueError as VdbContents::bccVolume()
     const Volume& volume(const std::string& name = {}) const;
 
     /// @brief The voxels a slab read holds: on each lattice, x in [xmin, xmax] widened to
     /// multiples of 128 (the lower internal nodes' size), so that a read never splits a node or
-    /// tile below the root's: every leaf and tile there is as stored.
+    /// a tile below the root's: every leaf and tile there is as stored. (OpenVDB's clip fills a
+    /// tile it cuts, inactive background ones included, with a node of smaller tiles: cut at
+    /// multiples of 8, the empty space around a level set alone took hundreds of MiB.)
     static openvdb::CoordBBox slabBox(int xmin, int xmax);
 
     /// @brief The heap readSlab(@a v, @a xmin, @a xmax) takes: both trees' nodes, their leaves'
-    /// values in slabBox() only, and the float copy of a double volume's.
+    /// values in slabBox() only, and the float copy of a double volume's (the peak while it reads:
+    /// OpenVDB builds the whole topology, then drops what lies outside the box).
     std::uint64_t slabBytes(const Volume& v, int xmin, int xmax) const;
 
     /// @brief Read the samples of @a v in slabBox(@a xmin, @a xmax) of each lattice; the rest
@@ -73,14 +89,14 @@ public:
     /// @details The slab's memory (slabBytes()) is checked against the bound (MemoryBudget.h)
     ///          before anything is read. The volume comes as float, as readVdb() gives it, with
     ///          the volume's name, transforms and metadata.
-    /// @throw openvdb::IoError when the file has changed since it was checked (size or
-    ///        modification time) or cannot be read; NotEnoughMemoryError when the slab does not fit
+    /// @throw openvdb::IoError when the file has changed since it was checked (another inode,
+    ///        size, modification or change time) or cannot be read; NotEnoughMemoryError when the slab does not fit
     BccFloatGrid readSlab(const Volume& v, int xmin, int xmax) const;
 
 private:
     std::string mPath;
-    std::uint64_t mSize = 0;
-    std::timespec mModified{};
+    FileIdentity mIdentity;
+    size_t mCartesianGrids = 0;
     std::vector<Volume> mVolumes;
 };
 

@@ -30,7 +30,8 @@ struct OutOfCoreOptions {
     /// normals in the file (from each point's slab: the same normals, bit for bit).
     ExtractionOptions extraction;
     /// Anchors per slab along x; 0 picks the widest of 1024, 512, ..., 8 whose reads and meshes
-    /// are expected to fit in half of the memory that may be used (MemoryBudget.h).
+    /// are expected to fit in half of the memory that may be used (MemoryBudget.h). Reads of the
+    /// file then span as many slabs as are expected to fit.
     int slabWidth = 0;
     bool binary = true;              ///< binary little-endian PLY, or ASCII
     std::vector<std::string> inputs; ///< files being read, never overwritten (the .vdb always)
@@ -40,12 +41,16 @@ struct OutOfCoreOptions {
 struct OutOfCoreResult {
     ExtractionStats stats;  ///< of the whole mesh, as extractIsosurface() reports them
     size_t slabs = 0;
-    size_t reads = 0;              ///< of the file (narrow slabs share a read: VdbSlabReader::slabBox())
+    size_t reads = 0;              ///< of the file (slabs share reads as wide as the memory allows)
+    int readSpan = 0;              ///< indices along x that a read spans at least
     int slabWidth = 0;
     size_t mostSlabsHeld = 0;      ///< by the merge at once (RegionMeshStream::heldSlabs())
     std::uint64_t mostHeldBytes = 0; ///< their region meshes' bytes at most
-    std::uint64_t mostSlabBytes = 0; ///< the largest slab read (VdbSlabReader::slabBytes())
+    std::uint64_t mostSlabBytes = 0; ///< the largest read (VdbSlabReader::slabBytes())
     float valueMin = 0, valueMax = 0; ///< of the active samples and tiles
+    /// Seconds spent reading the file, extracting the slabs, merging the pieces, and computing
+    /// the normals and writing the records.
+    double readSeconds = 0, extractSeconds = 0, mergeSeconds = 0, writeSeconds = 0;
 };
 
 /// @brief Mesh volume @a v of @a file at @a isovalue with @a method and write it to @a plyPath.
