@@ -86,6 +86,10 @@ void actionRender(const Action& a, ToolState& state)
     const std::string path = a.files[0];
     if (lowerExtension(path) != ".png")
         throw UsageError("-render: '" + path + "' is not a .png file");
+    if (state.deferredMesh) {
+        throw UsageError("-render " + path + ": the mesh of '" + state.deferredMesh->volume +
+                         "' is made out of core, straight into a PLY file (-write FILE.ply); it is never in memory whole");
+    }
     if (!state.mesh)
         throw UsageError("-render " + path + ": there is no mesh yet (use -mesh first)");
     const RenderOptions options = renderOptions(a, 800, 600);

@@ -305,6 +305,13 @@ TEST(OutOfCore, TheToolMeshesAVolumeOverItsMemoryBoundToTheSamePly)
     const ToolRun obj = runToolWords(dir, "-read big.vdb outofcore=on -mesh -write m.obj");
     EXPECT_NE(obj.exitCode, 0);
     EXPECT_CONTAINS(obj.err, "PLY");
+    const ToolRun render = runToolWords(dir, "-read big.vdb outofcore=on -mesh -render m.png");
+    EXPECT_NE(render.exitCode, 0);
+    EXPECT_CONTAINS(render.err, "out of core");
+    const ToolRun copy = runToolWords(dir, "-read big.vdb outofcore=on -write copy.vdb");
+    EXPECT_NE(copy.exitCode, 0);
+    EXPECT_CONTAINS(copy.err, "out of core");
+    EXPECT_FALSE(std::filesystem::exists(dir.file("copy.vdb")));
     const ToolRun outside = runToolWords(dir, "-read big.vdb outofcore=on -mesh iso=99 -write m.ply");
     EXPECT_NE(outside.exitCode, 0);
     EXPECT_CONTAINS(outside.err, "lies outside the values");

@@ -147,7 +147,8 @@ void RegionMeshStream::push(RegionMesh slab)
     s.mesh = std::move(slab);
     mWindow.push_back(std::move(s));
 
-    // The last plane that is free, with the slabs that can hold points near it all here.
+    // The last free plane among those that every slab able to hold a point near them has
+    // reached (the band and a block past it lie within the slabs pushed so far).
     const std::int64_t lastPlane = (std::int64_t(mLast.max().x()) - (kFreeBand + 8)) >> 3;
     const std::int64_t firstPlane = mAnyCommitted
         ? mCommitted + 1

@@ -2,7 +2,8 @@
 // out-of-core extraction, issue 14). Its bytes are exactly those writeMesh() writes for the
 // whole mesh (the same code writes the records), though the counts its header starts with are
 // known only at the end: the vertex and face records go to two hidden spool files beside the
-// target, and commit() writes the header and copies them into the target, atomically.
+// target, and commit() writes the header and copies them into the target, atomically (so the
+// disk holds about twice the file until then).
 // (Implemented in src/io/MeshIO.cc, beside writeMesh().)
 //
 // @code
