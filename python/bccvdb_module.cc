@@ -27,6 +27,8 @@
 #include <bccvdb/extract/Sweep.h>
 #include <bccvdb/io/MeshIO.h>
 #include <bccvdb/io/VdbIO.h>
+#include <bccvdb/io/VdbSlabReader.h>
+#include <bccvdb/outofcore/MeshVdbFile.h>
 #include <bccvdb/resample/Resample.h>
 
 #include "ToolArgs.h" // closestMatch: the tool's "did you mean"
@@ -751,6 +753,51 @@ volumes of one name or a grid named like half of a BCC pair, OSError when writin
 
 points: N x 3 world positions; triangles: M x 3 point indices in mesh()'s winding (the files get
 the usual counter-clockwise-outward one); normals: optional N x 3 per-point normals (PLY, OBJ).)doc");
+
+    m.def(
+        "mesh_file",
+        [](const std::string& vdbPath, const std::string& plyPath, double iso, const std::string& method,
+            const std::string& volume, const std::string& boundary, int threads, double snap, bool normals,
+            int slab) {
+            if (!std::filesystem::exists(vdbPath))
+                throw openvdb::IoError("cannot read " + vdbPath + ": no such file");
+            const Method me = parseMethodName(method);
+            OutOfCoreOptions o;
+            o.extraction = extractionOptions(boundary, threads);
+            o.extraction.snap = snap;
+            o.extraction.gradientNormals = normals;
+            o.extraction.countVisitedCells = true;
+            o.slabWidth = slab;
+            const auto t0 = std::chrono::steady_clock::now();
+            const OutOfCoreResult r = heavy([&](Interrupter* i) {
+                o.extraction.interrupter = i;
+                const VdbSlabReader file(vdbPath);
+                return meshVdbFileToPly(file, file.volume(volume), iso, me, plyPath, o);
+            });
+            py::dict d = statsDict(r.stats, me, iso, o.extraction.boundary,
+                std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count());
+            d["slabs"] = r.slabs;
+            d["slab_width"] = r.slabWidth;
+            d["reads"] = r.reads;
+            d["most_slabs_held"] = r.mostSlabsHeld;
+            d["most_held_bytes"] = r.mostHeldBytes;
+            d["largest_read_bytes"] = r.mostSlabBytes;
+            return d;
+        },
+        py::arg("vdb_path"), py::arg("ply_path"), py::arg("iso"), py::arg("method") = "mmh",
+        py::arg("volume") = "", py::arg("boundary") = "active", py::arg("threads") = 0, py::arg("snap") = 0.0,
+        py::arg("normals") = true, py::arg("slab") = 0,
+        R"doc(Mesh a BCC volume of a .vdb file into a PLY file slab by slab, for volumes larger than memory.
+
+Returns the statistics dict of mesh(), and 'slabs', 'slab_width', 'reads', 'most_slabs_held',
+'most_held_bytes' and 'largest_read_bytes'. The file is checked once and read a slab of anchors
+along x at a time (OpenVDB's clipped read); the PLY file is the one write_mesh() writes for
+mesh() of the whole volume, byte for byte (with normals=True, the volume's gradient normals, as
+vdb_bcc -mesh writes them). volume: the BCC volume's name (empty: the file's only one); slab:
+anchors per slab (0: chosen from the memory bound, set_max_memory()). Snapping holds every slab
+until the end (exact, not out of core). Nothing is under ply_path until it is all written.
+Raises OSError for a missing or damaged file, MemoryError when a slab does not fit, ValueError
+as mesh() does.)doc");
 
     m.def(
         "read_mesh",

@@ -267,6 +267,29 @@ def test_mesh_file_round_trip(ml28, tmp_path):
     bccvdb.write_mesh(str(tmp_path / "m.stl"), points, triangles.astype(np.int64))
 
 
+def test_mesh_file_writes_what_mesh_and_write_mesh_write(ml28, tmp_path):
+    # Slab by slab out of the file, into the same bytes as the whole volume's mesh.
+    volume = ml28.copy()
+    volume.name = "ml"
+    vdb = str(tmp_path / "ml.vdb")
+    bccvdb.write(vdb, volume)
+    points, triangles, stats = bccvdb.mesh(volume, 0.5, "mt")
+    whole = str(tmp_path / "whole.ply")
+    bccvdb.write_mesh(whole, points, triangles)
+    for slab in (8, 0):
+        out = str(tmp_path / "slabs.ply")
+        s = bccvdb.mesh_file(vdb, out, 0.5, "mt", normals=False, slab=slab)
+        assert open(whole, "rb").read() == open(out, "rb").read()
+        assert s["triangles"] == stats["triangles"]
+        if slab == 8:
+            assert s["slabs"] >= 3
+    with pytest.raises(OSError):
+        bccvdb.mesh_file(str(tmp_path / "missing.vdb"), str(tmp_path / "x.ply"), 0.5)
+    with pytest.raises(ValueError, match="lies outside the values"):
+        bccvdb.mesh_file(vdb, str(tmp_path / "x.ply"), 99.0)
+    assert not os.path.exists(tmp_path / "x.ply")
+
+
 # --- pyopenvdb ------------------------------------------------------------------------------
 
 
