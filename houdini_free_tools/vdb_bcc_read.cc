@@ -35,8 +35,18 @@ bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
         const std::uint64_t bytes = std::uint64_t(fs::file_size(path, ec));
         if (!ec && bytes <= room / 128) {
             try {
-                readInMemory(a, state, path, readVdb(path));
-                return true;
+                VdbContents contents = readVdb(path);
+                // Values packed far more than usual (constant leaves, zip) can still take more
+                // than the quarter: then out of core, as a larger file would go.
+                std::uint64_t held = 0;
+                for (size_t b = 0; b < contents.bcc.size(); ++b) {
+                    held += contents.bcc[b].memUsage();
+                    if (contents.bccDouble[b]) held += contents.bccDouble[b]->memUsage();
+                }
+                if (held <= room / 4) {
+                    readInMemory(a, state, path, std::move(contents));
+                    return true;
+                }
             } catch (const NotEnoughMemoryError&) {
                 // on, out of core
             }

@@ -78,8 +78,10 @@ void actionWrite(const Action& a, ToolState& state)
         return;
     }
     if (state.volumes.empty()) throw UsageError("-write " + path + ": there is no volume yet");
-    for (const ToolVolume& v : state.volumes) {
-        // Its samples are not in memory; writing the others alone would lose it silently.
+    // A .vdb takes every volume, a .raw the current one: one whose samples are not in memory
+    // is refused rather than left out silently.
+    for (size_t i = ext == ".vdb" ? 0 : state.volumes.size() - 1; i < state.volumes.size(); ++i) {
+        const ToolVolume& v = state.volumes[i];
         if (v.outOfCore) {
             throw UsageError("-write " + path + ": '" + v.name + "' is read out of core (it does not fit in memory, "
                              "or outofcore=on): only its mesh can be written, as .ply");

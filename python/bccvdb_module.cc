@@ -766,7 +766,6 @@ the usual counter-clockwise-outward one); normals: optional N x 3 per-point norm
             o.extraction = extractionOptions(boundary, threads);
             o.extraction.snap = snap;
             o.extraction.gradientNormals = normals;
-            o.extraction.countVisitedCells = true;
             o.slabWidth = slab;
             const auto t0 = std::chrono::steady_clock::now();
             const OutOfCoreResult r = heavy([&](Interrupter* i) {

@@ -827,6 +827,13 @@ BccFloatGrid VdbSlabReader::readSlab(const Volume& v, int xmin, int xmax) const
     try {
         std::ifstream file(mPath, std::ios::in | std::ios::binary);
         if (!file) readFailed(mPath, "cannot open it");
+        // Still the file checked once it is open (a rename between the two looks would show).
+        file.seekg(0, std::ios::end);
+        const std::streamoff bytes = file.tellg();
+        if (bytes < 0 || std::uint64_t(bytes) != mIdentity.size || !(fileIdentity(mPath) == mIdentity)) {
+            readFailed(mPath, "it has changed since it was checked");
+        }
+        file.seekg(0);
         file.exceptions(std::ios::failbit | std::ios::badbit);
         size_t index = 0;
         ArchiveReader().readFrom(file, mPath, grids, gridsAt, meta, [&](const openvdb::io::GridDescriptor&) {

@@ -85,7 +85,7 @@ std::uint64_t expectedPeak(const VdbSlabReader& file, const VdbSlabReader::Volum
     const auto [x0, x1] = plan.read(s.min().x(), s.max().x());
     const std::uint64_t slabs = (56 + std::uint64_t(plan.width) - 1) / std::uint64_t(plan.width) + 2;
     const std::uint64_t meshes =
-        saturatingMul(leavesInColumns(v, s.min().x(), s.max().x()), saturatingMul(kMeshBytesPerLeaf, slabs)) * 3 / 2;
+        saturatingMul(saturatingMul(leavesInColumns(v, s.min().x(), s.max().x()), saturatingMul(kMeshBytesPerLeaf, slabs)), 3) / 2;
     return saturatingAdd(file.slabBytes(v, x0, x1), meshes);
 }
 
@@ -124,8 +124,9 @@ OutOfCoreResult meshVdbFileToPly(const VdbSlabReader& file, const VdbSlabReader:
         OPENVDB_THROW(openvdb::ValueError, "meshing '" << v.name << "' out of core: Marching Cubes meshes Cartesian "
                                                        "grids, and this is a BCC volume (use a BCC method)");
     }
-    if (options.slabWidth < 0) {
-        OPENVDB_THROW(openvdb::ValueError, "a slab width must be at least 1 anchor (or 0 to choose one), not " << options.slabWidth);
+    if (options.slabWidth < 0 || options.slabWidth > (1 << 24)) {
+        OPENVDB_THROW(openvdb::ValueError, "a slab width must be 1 to 2^24 anchors (or 0 to choose one), not "
+                                               << options.slabWidth);
     }
     OutOfCoreResult result;
     const openvdb::CoordBBox domain = regionDomain(v.bounds[0], v.bounds[1], method);
@@ -195,12 +196,13 @@ OutOfCoreResult meshVdbFileToPly(const VdbSlabReader& file, const VdbSlabReader:
                 // Started early enough for the points still waiting for their normals (those of
                 // the held slabs whose edges' samples lie at or beyond committedTo, within a
                 // few indices of which the gradient reads), so that the read before can go now.
-                // (Only as far back as the read's first lower node: further, it would read one
-                // more; then the read before stays until its points are done.)
+                // (At most one lower node further back than the read would start anyway, which
+                // costs less than keeping the whole read before; further, that read stays until
+                // its points are done.)
                 bool covers = !normals || held.empty();
                 if (!covers) {
                     const std::int64_t from = std::max<std::int64_t>(stream.committedTo(), held.front().x0) - 8;
-                    if (from >= VdbSlabReader::slabBox(x0, x1).min().x()) {
+                    if (from >= std::int64_t(VdbSlabReader::slabBox(x0, x1).min().x()) - 128) {
                         x0 = int(std::min<std::int64_t>(from, x0));
                         covers = true;
                     }
