@@ -298,22 +298,17 @@ TEST(OutOfCore, TheToolMeshesAVolumeOverItsMemoryBoundToTheSamePly)
     EXPECT_CONTAINS(bounded.out, "out of core");
     EXPECT_CONTAINS(bounded.out, "wrote slabs.ply");
     EXPECT_TRUE(readText(dir.file("whole.ply")) == readText(dir.file("slabs.ply"))) << bounded.out;
-    // What does not work on a volume left in its file says so.
-    const ToolRun other = runToolWords(dir, "-read big.vdb outofcore=on -tocart");
-    EXPECT_NE(other.exitCode, 0);
-    EXPECT_CONTAINS(other.err, "out of core");
-    const ToolRun obj = runToolWords(dir, "-read big.vdb outofcore=on -mesh -write m.obj");
-    EXPECT_NE(obj.exitCode, 0);
-    EXPECT_CONTAINS(obj.err, "PLY");
-    const ToolRun render = runToolWords(dir, "-read big.vdb outofcore=on -mesh -render m.png");
-    EXPECT_NE(render.exitCode, 0);
-    EXPECT_CONTAINS(render.err, "out of core");
-    const ToolRun copy = runToolWords(dir, "-read big.vdb outofcore=on -write copy.vdb");
-    EXPECT_NE(copy.exitCode, 0);
-    EXPECT_CONTAINS(copy.err, "out of core");
+    // What does not work on a volume left in its file says so, and writes nothing.
+    auto expectRefused = [&](const std::string& words, const std::string& part) {
+        const ToolRun r = runToolWords(dir, "-read big.vdb outofcore=on " + words);
+        EXPECT_NE(r.exitCode, 0) << words;
+        EXPECT_CONTAINS(r.err, part);
+    };
+    expectRefused("-tocart", "out of core");
+    expectRefused("-mesh -write m.obj", "PLY");
+    expectRefused("-mesh -render m.png", "out of core");
+    expectRefused("-write copy.vdb", "out of core");
     EXPECT_FALSE(std::filesystem::exists(dir.file("copy.vdb")));
-    const ToolRun outside = runToolWords(dir, "-read big.vdb outofcore=on -mesh iso=99 -write m.ply");
-    EXPECT_NE(outside.exitCode, 0);
-    EXPECT_CONTAINS(outside.err, "lies outside the values");
+    expectRefused("-mesh iso=99 -write m.ply", "lies outside the values");
     EXPECT_FALSE(std::filesystem::exists(dir.file("m.ply")));
 }

@@ -192,13 +192,7 @@ ExtractionResult checkAndMerge(const std::vector<CoordBBox>& boxes, std::vector<
     EXPECT_EQ(firstDifference(merged.mesh.triangles, whole.mesh.triangles), "") << what;
     // And canonically (what "up to order" would need).
     EXPECT_TRUE(canonical(merged.mesh) == canonical(whole.mesh)) << what;
-    EXPECT_EQ(merged.stats.cellsIntersected, whole.stats.cellsIntersected) << what;
-    EXPECT_EQ(merged.stats.cellsVisited, whole.stats.cellsVisited) << what;
-    EXPECT_EQ(merged.stats.points, whole.stats.points) << what;
-    EXPECT_EQ(merged.stats.triangles, whole.stats.triangles) << what;
-    EXPECT_EQ(merged.stats.weldedPoints, whole.stats.weldedPoints) << what;
-    EXPECT_EQ(merged.stats.weldedTriangles, whole.stats.weldedTriangles) << what;
-    EXPECT_EQ(merged.stats.pointsKeptApart, whole.stats.pointsKeptApart) << what;
+    bccvdb::testutil::expectSameMeshStats(merged.stats, whole.stats, what);
     // Before the weld the regions' triangles are the whole's: one cell, one region.
     EXPECT_EQ(triangles, whole.stats.triangles + whole.stats.weldedTriangles) << what;
     return merged;

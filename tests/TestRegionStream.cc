@@ -76,13 +76,7 @@ void expectSame(const Streamed& s, const ExtractionResult& whole, const std::str
         badTriangles += s.mesh.triangles[i] == whole.mesh.triangles[i] ? 0 : 1;
     EXPECT_EQ(badPoints, 0u) << what;
     EXPECT_EQ(badTriangles, 0u) << what;
-    EXPECT_EQ(s.stats.points, whole.stats.points) << what;
-    EXPECT_EQ(s.stats.triangles, whole.stats.triangles) << what;
-    EXPECT_EQ(s.stats.cellsIntersected, whole.stats.cellsIntersected) << what;
-    EXPECT_EQ(s.stats.cellsVisited, whole.stats.cellsVisited) << what;
-    EXPECT_EQ(s.stats.weldedPoints, whole.stats.weldedPoints) << what;
-    EXPECT_EQ(s.stats.weldedTriangles, whole.stats.weldedTriangles) << what;
-    EXPECT_EQ(s.stats.pointsKeptApart, whole.stats.pointsKeptApart) << what;
+    bccvdb::testutil::expectSameMeshStats(s.stats, whole.stats, what);
 }
 
 /// Stream @a g in slabs of each width and compare with the whole extraction; returns the

@@ -3,6 +3,7 @@
 #pragma once
 
 #include <bccvdb/core/Method.h>
+#include <bccvdb/extract/Extract.h>
 #include <bccvdb/io/VdbIO.h>
 
 #include <openvdb/openvdb.h>
@@ -94,6 +95,20 @@ inline void writeText(const std::string& path, const std::string& text)
 {
     std::ofstream os(path, std::ios::binary);
     os << text;
+}
+
+/// Expects the figures a merge of region meshes promises to give as the whole extraction gives
+/// them (Region.h, RegionStream.h): points and triangles, cells intersected and visited, the
+/// weld's merged points, removed triangles and points kept apart.
+inline void expectSameMeshStats(const ExtractionStats& got, const ExtractionStats& whole, const std::string& what)
+{
+    EXPECT_EQ(got.points, whole.points) << what;
+    EXPECT_EQ(got.triangles, whole.triangles) << what;
+    EXPECT_EQ(got.cellsIntersected, whole.cellsIntersected) << what;
+    EXPECT_EQ(got.cellsVisited, whole.cellsVisited) << what;
+    EXPECT_EQ(got.weldedPoints, whole.weldedPoints) << what;
+    EXPECT_EQ(got.weldedTriangles, whole.weldedTriangles) << what;
+    EXPECT_EQ(got.pointsKeptApart, whole.pointsKeptApart) << what;
 }
 
 /// Writes @a bytes to @a path and expects readVdb to refuse it with a one-line IoError that names

@@ -382,6 +382,30 @@ VdbContents pairGrids(const openvdb::GridPtrVec& grids, const std::vector<std::s
     return out;
 }
 
+/// @brief Run @a read, which reads the .vdb file @a path with OpenVDB, and give what it throws
+/// as one IoError line naming the file (readFailed()); a memory refusal passes as it is.
+template <typename Read> void readingVdbFile(const std::string& path, Read&& read)
+{
+    try {
+        read();
+    } catch (const NotEnoughMemoryError&) {
+        throw;
+    } catch (const openvdb::IoError& e) {
+        // Our own readFailed() lands here too; do not wrap it twice.
+        const std::string what = e.what();
+        if (what.find("cannot read VDB file '" + path + "'") != std::string::npos) throw;
+        readFailed(path, what);
+    } catch (const std::ios_base::failure&) {
+        readFailed(path, "it ends early or cannot be read (truncated, or not a VDB file)");
+    } catch (const openvdb::Exception& e) {
+        readFailed(path, e.what());
+    } catch (const std::bad_alloc&) {
+        readFailed(path, "it asks for more memory than there is (corrupt?)");
+    } catch (const std::exception& e) {
+        readFailed(path, e.what());
+    }
+}
+
 } // namespace
 
 std::vector<std::string> VdbContents::bccNames() const
@@ -445,7 +469,7 @@ VdbContents readVdb(const std::string& path)
     openvdb::GridPtrVec grids;
     std::vector<std::streamoff> gridsAt;
     openvdb::MetaMap meta;
-    try {
+    readingVdbFile(path, [&] {
         // Read sequentially from a stream that throws on any short read, so that a truncated
         // file is refused rather than read as garbage.
         std::ifstream file(path, std::ios::in | std::ios::binary);
@@ -480,22 +504,7 @@ VdbContents readVdb(const std::string& path)
         is.seekg(0);
         is.exceptions(std::ios::failbit | std::ios::badbit);
         ArchiveReader().readFrom(is, path, grids, gridsAt, meta);
-    } catch (const NotEnoughMemoryError&) {
-        throw;
-    } catch (const openvdb::IoError& e) {
-        // Our own readFailed() lands here too; do not wrap it twice.
-        const std::string what = e.what();
-        if (what.find("cannot read VDB file '" + path + "'") != std::string::npos) throw;
-        readFailed(path, what);
-    } catch (const std::ios_base::failure&) {
-        readFailed(path, "it ends early or cannot be read (truncated, or not a VDB file)");
-    } catch (const openvdb::Exception& e) {
-        readFailed(path, e.what());
-    } catch (const std::bad_alloc&) {
-        readFailed(path, "it asks for more memory than there is (corrupt?)");
-    } catch (const std::exception& e) {
-        readFailed(path, e.what());
-    }
+    });
     try {
         return pairGrids(grids, gridsAt, meta, path);
     } catch (const openvdb::ValueError& e) {
@@ -705,7 +714,7 @@ VdbSlabReader::VdbSlabReader(const std::string& path) : mPath(path)
     std::vector<std::streamoff> gridsAt;
     openvdb::MetaMap meta;
     std::vector<detail::TreeWalk> trees;
-    try {
+    readingVdbFile(path, [&] {
         std::ifstream file(path, std::ios::in | std::ios::binary);
         if (!file) readFailed(path, "cannot open it");
         // The opened file's size, which a rename since the stat above cannot change.
@@ -730,17 +739,7 @@ VdbSlabReader::VdbSlabReader(const std::string& path) : mPath(path)
         file.exceptions(std::ios::failbit | std::ios::badbit);
         ArchiveReader().readFrom(file, path, grids, gridsAt, meta,
             [](const openvdb::io::GridDescriptor&) { return std::optional<openvdb::CoordBBox>(openvdb::CoordBBox()); });
-    } catch (const NotEnoughMemoryError&) {
-        throw;
-    } catch (const openvdb::IoError& e) {
-        const std::string what = e.what();
-        if (what.find("cannot read VDB file '" + path + "'") != std::string::npos) throw;
-        readFailed(path, what);
-    } catch (const std::ios_base::failure&) {
-        readFailed(path, "it ends early or cannot be read (truncated, or not a VDB file)");
-    } catch (const std::exception& e) {
-        readFailed(path, e.what());
-    }
+    });
     if (trees.size() != grids.size()) readFailed(path, "its grids and trees do not match (instances?)");
     const VdbContents contents = pairGrids(grids, gridsAt, meta, path); // the same refusals as readVdb()
     mCartesianGrids = contents.cartesian.size();
@@ -824,7 +823,7 @@ BccFloatGrid VdbSlabReader::readSlab(const Volume& v, int xmin, int xmax) const
     openvdb::GridPtrVec grids;
     std::vector<std::streamoff> gridsAt;
     openvdb::MetaMap meta;
-    try {
+    readingVdbFile(mPath, [&] {
         std::ifstream file(mPath, std::ios::in | std::ios::binary);
         if (!file) readFailed(mPath, "cannot open it");
         // Still the file checked once it is open (a rename between the two looks would show).
@@ -841,17 +840,7 @@ BccFloatGrid VdbSlabReader::readSlab(const Volume& v, int xmin, int xmax) const
             return i == v.gridIndex[0] || i == v.gridIndex[1] ? std::optional<openvdb::CoordBBox>(box)
                                                               : std::optional<openvdb::CoordBBox>();
         });
-    } catch (const NotEnoughMemoryError&) {
-        throw;
-    } catch (const openvdb::IoError& e) {
-        const std::string w = e.what();
-        if (w.find("cannot read VDB file '" + mPath + "'") != std::string::npos) throw;
-        readFailed(mPath, w);
-    } catch (const std::ios_base::failure&) {
-        readFailed(mPath, "it ends early or cannot be read");
-    } catch (const std::exception& e) {
-        readFailed(mPath, e.what());
-    }
+    });
     VdbContents contents = pairGrids(grids, gridsAt, meta, mPath);
     return std::move(const_cast<BccFloatGrid&>(contents.bccVolume(v.name)));
 }
