@@ -208,6 +208,82 @@ TEST(OutOfCore, APlyWrittenInPiecesIsTheOneWrittenWhole)
     EXPECT_THROW(PlyStreamWriter(dir.file("old.ply"), false, true, {dir.file("old.ply")}), openvdb::IoError);
 }
 
+TEST(OutOfCore, PlyBytesPlacedByHandAreTheFileWrittenWhole)
+{
+    // The MPI tool's ranks each write their records at their own offsets: the header and the
+    // records, made apart and put in order, are writeMesh()'s file.
+    const TempDir dir("plybytes");
+    const BccFloatGrid g = createBccLevelSetSphere<openvdb::FloatTree>(9.0, openvdb::Vec3d(0.0), 1.0, 3.0);
+    ExtractionOptions withNormals;
+    withNormals.gradientNormals = true;
+    const ExtractionResult r = extractIsosurface(g, 0.0, Method::MT, withNormals);
+    for (bool binary : {true, false}) {
+        for (bool normals : {true, false}) {
+            writeMesh(dir.file("whole.ply"), r.mesh, binary ? MeshFormat::PlyBinary : MeshFormat::PlyAscii,
+                normals ? r.normals : std::vector<openvdb::Vec3s>());
+            const size_t np = r.mesh.points.size() / 3, nt = r.mesh.triangles.size() / 2;
+            std::string bytes = plyHeaderBytes("x.ply", r.mesh.points.size(), r.mesh.triangles.size(), normals, binary);
+            const std::vector<openvdb::Vec3s> none;
+            appendPlyVertexBytes(bytes, {r.mesh.points.begin(), r.mesh.points.begin() + np},
+                normals ? std::vector<openvdb::Vec3s>(r.normals.begin(), r.normals.begin() + np) : none, binary);
+            appendPlyVertexBytes(bytes, {r.mesh.points.begin() + np, r.mesh.points.end()},
+                normals ? std::vector<openvdb::Vec3s>(r.normals.begin() + np, r.normals.end()) : none, binary);
+            appendPlyTriangleBytes(bytes, {r.mesh.triangles.begin(), r.mesh.triangles.begin() + nt}, binary);
+            appendPlyTriangleBytes(bytes, {r.mesh.triangles.begin() + nt, r.mesh.triangles.end()}, binary);
+            EXPECT_TRUE(bytes == readText(dir.file("whole.ply"))) << "binary " << binary << " normals " << normals;
+        }
+    }
+    std::string out;
+    EXPECT_THROW(appendPlyVertexBytes(out, r.mesh.points, {openvdb::Vec3s(0.0f)}, true), openvdb::ValueError);
+    EXPECT_THROW(plyHeaderBytes("x.ply", std::uint64_t(1) << 31, 0, false, true), openvdb::ValueError);
+}
+
+TEST(OutOfCore, ASerializedSlabReaderReadsWhatTheCheckedOneReads)
+{
+    // The MPI tool's rank 0 checks the file and hands the others what it found.
+    const TempDir dir("serial");
+    openvdb::initialize();
+    BccFloatGrid g = createBccLevelSetSphere<openvdb::FloatTree>(60.0, openvdb::Vec3d(1.0, 0.0, -2.0), 0.5, 3.0);
+    g.setName("ball");
+    BccDoubleGrid dd = createBccLevelSetSphere<openvdb::DoubleTree>(20.0, openvdb::Vec3d(0.0), 1.0, 3.0);
+    dd.setName("fine");
+    VdbOutput out;
+    out.bcc = {&g};
+    out.bccDouble = {&dd};
+    writeVdb(dir.file("two.vdb"), out);
+    const VdbSlabReader checked(dir.file("two.vdb"));
+    const VdbSlabReader copy = VdbSlabReader::deserialize(checked.serialize());
+    EXPECT_EQ(copy.path(), checked.path());
+    EXPECT_EQ(copy.cartesianGrids(), checked.cartesianGrids());
+    ASSERT_EQ(copy.volumes().size(), checked.volumes().size());
+    for (size_t i = 0; i < copy.volumes().size(); ++i) {
+        const VdbSlabReader::Volume &a = checked.volumes()[i], &b = copy.volumes()[i];
+        EXPECT_EQ(a.name, b.name);
+        EXPECT_EQ(a.gridClass, b.gridClass);
+        EXPECT_EQ(a.isDouble, b.isDouble);
+        EXPECT_TRUE(*a.transform == *b.transform);
+        EXPECT_EQ(a.wholeBytes, b.wholeBytes);
+        for (int l = 0; l < 2; ++l) {
+            EXPECT_EQ(a.bounds[l], b.bounds[l]);
+            EXPECT_EQ(a.leafColumns[l], b.leafColumns[l]);
+            EXPECT_EQ(a.nodes[l].leaves, b.nodes[l].leaves);
+            EXPECT_EQ(a.nodes[l].lowers, b.nodes[l].lowers);
+            EXPECT_EQ(a.gridIndex[l], b.gridIndex[l]);
+        }
+        const BccFloatGrid s1 = checked.readSlab(a, -30, 10), s2 = copy.readSlab(b, -30, 10);
+        for (int l = 0; l < 2; ++l) {
+            expectLeavesInBox(s1.grid(Lattice(l)), s2.grid(Lattice(l)), VdbSlabReader::slabBox(-30, 10), a.name);
+        }
+    }
+    // Bytes it did not write are refused; so is a file changed since the check.
+    EXPECT_THROW(VdbSlabReader::deserialize("not a reader"), openvdb::ValueError);
+    const std::string bytes = checked.serialize();
+    EXPECT_THROW(VdbSlabReader::deserialize(bytes.substr(0, bytes.size() - 3)), openvdb::ValueError);
+    EXPECT_THROW(VdbSlabReader::deserialize(bytes + "x"), openvdb::ValueError);
+    writeVdb(dir.file("two.vdb"), {g});
+    EXPECT_THROW(copy.readSlab(copy.volume("ball"), 0, 10), openvdb::IoError);
+}
+
 TEST(OutOfCore, AVolumeMeshedSlabBySlabWritesTheWholeExtractionsPly)
 {
     const TempDir dir("ooc");

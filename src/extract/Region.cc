@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <array>
+#include <cmath>
 #include <limits>
 #include <sstream>
 
@@ -427,5 +428,72 @@ ExtractionResult mergeRegionMeshes(std::vector<RegionMesh> parts, int threads)
     }
     return mergeImpl(parts);
 }
+
+namespace detail {
+
+std::uint64_t pointKeyFloor(std::int64_t bx)
+{
+    if (bx < -kRegionBlockBias) return 0;
+    if (bx >= kRegionBlockBias) return std::numeric_limits<std::uint64_t>::max();
+    return std::uint64_t(bx + kRegionBlockBias) << 47;
+}
+std::uint64_t anchorKeyFloor(std::int64_t bx)
+{
+    if (bx < -kRegionBlockBias) return 0;
+    if (bx >= kRegionBlockBias) return std::numeric_limits<std::uint64_t>::max();
+    return std::uint64_t(bx + kRegionBlockBias) << 43;
+}
+
+RegionMesh trimRegionMesh(const RegionMesh& part, std::int64_t lo, std::int64_t hi)
+{
+    RegionMesh out;
+    out.region = part.region;
+    out.method = part.method;
+    out.isovalue = part.isovalue;
+    out.boundary = part.boundary;
+    out.weldSamplePoints = part.weldSamplePoints;
+    out.snap = part.snap;
+    out.transform = part.transform;
+    const std::uint64_t a0 = anchorKeyFloor(lo), a1 = anchorKeyFloor(hi);
+    const auto& anchors = part.triangleAnchors;
+    const size_t t0 = size_t(std::lower_bound(anchors.begin(), anchors.end(), a0) - anchors.begin());
+    const size_t t1 = size_t(std::lower_bound(anchors.begin(), anchors.end(), a1) - anchors.begin());
+    constexpr std::uint32_t kUnused = std::numeric_limits<std::uint32_t>::max();
+    std::vector<std::uint32_t> index(part.mesh.points.size(), kUnused);
+    for (size_t t = t0; t < t1; ++t) {
+        for (int k = 0; k < 3; ++k) index[part.mesh.triangles[t][k]] = 0;
+    }
+    for (size_t p = 0; p < index.size(); ++p) {
+        if (index[p] == kUnused) continue;
+        index[p] = std::uint32_t(out.mesh.points.size());
+        out.mesh.points.push_back(part.mesh.points[p]);
+        out.pointKeys.push_back(part.pointKeys[p]);
+    }
+    for (size_t t = t0; t < t1; ++t) {
+        const openvdb::Vec3I& tri = part.mesh.triangles[t];
+        out.mesh.triangles.emplace_back(index[tri[0]], index[tri[1]], index[tri[2]]);
+        out.triangleAnchors.push_back(anchors[t]);
+    }
+    for (const RegionSamplePoint& r : part.samplePoints) {
+        if (index[r.point] == kUnused) continue;
+        RegionSamplePoint q = r;
+        q.point = index[r.point];
+        out.samplePoints.push_back(q);
+    }
+    return out;
+}
+
+std::vector<int> regionRecordX(const RegionMesh& part)
+{
+    std::vector<int> x;
+    x.reserve(part.samplePoints.size());
+    for (const RegionSamplePoint& rec : part.samplePoints) {
+        x.push_back(int(std::floor(samplePointIndexPosition(rec.sample).x())));
+    }
+    std::sort(x.begin(), x.end());
+    return x;
+}
+
+} // namespace detail
 
 } // namespace bccvdb

@@ -12,6 +12,27 @@
 namespace bccvdb {
 namespace detail {
 
+/// @brief A plane x = 8k of the block grid cuts a volume's mesh into two that the weld and
+/// snapping treat on their own (RegionStream.h, RegionColumns.h) when no point within this many
+/// indices of it lies on, or within snap of, a sample. The weld decides a sample's merge from
+/// the fans of its points and of their neighbours (SampleWeld.h): its points lie within half an
+/// edge of it, and a cell's triangles span at most 2 indices per axis (MMH's hexahedra,
+/// p + [-1, 1]³), so two samples interact only within 0.5 + 2 + 2 + 0.5 indices, and a removed
+/// triangle pair changes fans 2 further. 16 is twice that.
+constexpr int kRegionFreeBand = 16;
+
+/// The smallest point key, and anchor key, of block column @a bx (RegionKeys.h: block x is the
+/// top field), saturated beyond the keys' range.
+std::uint64_t pointKeyFloor(std::int64_t bx);
+std::uint64_t anchorKeyFloor(std::int64_t bx);
+
+/// The triangles of @a part anchored in block columns [@a lo, @a hi) and the points they use,
+/// with their keys and records; the rest (region, settings, no stats) as in @a part.
+RegionMesh trimRegionMesh(const RegionMesh& part, std::int64_t lo, std::int64_t hi);
+
+/// The x (primary index space, rounded down) of the samples @a part's records name, ascending.
+std::vector<int> regionRecordX(const RegionMesh& part);
+
 /// The keys of a merged mesh's elements (RegionKeys.h), after the weld.
 struct MergedRegionKeys {
     std::vector<std::uint64_t> pointKeys;       ///< per point: its edge, ascending

@@ -19,72 +19,9 @@ using namespace detail;
 
 namespace {
 
-/// A plane ends a piece only where no point within this many indices of it lies on, or within
-/// snap of, a sample. The weld decides a sample's merge from the fans of its points and of their
-/// neighbours (SampleWeld.h): its points lie within half an edge of it, and a cell's triangles
-/// span at most 2 indices per axis (MMH's hexahedra, p + [-1, 1]³), so two samples interact only
-/// within 0.5 + 2 + 2 + 0.5 indices, and a removed triangle pair changes fans 2 further. 16 is
-/// twice that.
-constexpr int kFreeBand = 16;
-
-/// The smallest point key, and anchor key, of block column @a bx (RegionKeys.h: block x is the
-/// top field), saturated beyond the keys' range.
-std::uint64_t pointKeyFloor(std::int64_t bx)
-{
-    if (bx < -kRegionBlockBias) return 0;
-    if (bx >= kRegionBlockBias) return std::numeric_limits<std::uint64_t>::max();
-    return std::uint64_t(bx + kRegionBlockBias) << 47;
-}
-std::uint64_t anchorKeyFloor(std::int64_t bx)
-{
-    if (bx < -kRegionBlockBias) return 0;
-    if (bx >= kRegionBlockBias) return std::numeric_limits<std::uint64_t>::max();
-    return std::uint64_t(bx + kRegionBlockBias) << 43;
-}
-
+constexpr int kFreeBand = kRegionFreeBand;
 constexpr std::int64_t kMinusInfinity = std::numeric_limits<std::int64_t>::min() / 4;
 constexpr std::int64_t kPlusInfinity = std::numeric_limits<std::int64_t>::max() / 4;
-
-/// The triangles of @a part anchored in block columns [lo, hi) and the points they use, with
-/// their keys and records; the rest as in @a part.
-RegionMesh trimmed(const RegionMesh& part, std::int64_t lo, std::int64_t hi)
-{
-    RegionMesh out;
-    out.region = part.region;
-    out.method = part.method;
-    out.isovalue = part.isovalue;
-    out.boundary = part.boundary;
-    out.weldSamplePoints = part.weldSamplePoints;
-    out.snap = part.snap;
-    out.transform = part.transform;
-    const std::uint64_t a0 = anchorKeyFloor(lo), a1 = anchorKeyFloor(hi);
-    const auto& anchors = part.triangleAnchors;
-    const size_t t0 = size_t(std::lower_bound(anchors.begin(), anchors.end(), a0) - anchors.begin());
-    const size_t t1 = size_t(std::lower_bound(anchors.begin(), anchors.end(), a1) - anchors.begin());
-    constexpr std::uint32_t kUnused = std::numeric_limits<std::uint32_t>::max();
-    std::vector<std::uint32_t> index(part.mesh.points.size(), kUnused);
-    for (size_t t = t0; t < t1; ++t) {
-        for (int k = 0; k < 3; ++k) index[part.mesh.triangles[t][k]] = 0;
-    }
-    for (size_t p = 0; p < index.size(); ++p) {
-        if (index[p] == kUnused) continue;
-        index[p] = std::uint32_t(out.mesh.points.size());
-        out.mesh.points.push_back(part.mesh.points[p]);
-        out.pointKeys.push_back(part.pointKeys[p]);
-    }
-    for (size_t t = t0; t < t1; ++t) {
-        const openvdb::Vec3I& tri = part.mesh.triangles[t];
-        out.mesh.triangles.emplace_back(index[tri[0]], index[tri[1]], index[tri[2]]);
-        out.triangleAnchors.push_back(anchors[t]);
-    }
-    for (const RegionSamplePoint& r : part.samplePoints) {
-        if (index[r.point] == kUnused) continue;
-        RegionSamplePoint q = r;
-        q.point = index[r.point];
-        out.samplePoints.push_back(q);
-    }
-    return out;
-}
 
 std::uint64_t meshBytes(const RegionMesh& m)
 {
@@ -129,7 +66,7 @@ void RegionMeshStream::push(RegionMesh slab)
     // The merge checks the same when it runs; here it is checked before the slab is trimmed,
     // and names the slab as it comes.
     checkRegionMesh(slab, mStarted ? mSettings : slab, mSlabs);
-    if (!mStarted) mSettings = trimmed(slab, 0, 0); // the settings, no mesh
+    if (!mStarted) mSettings = trimRegionMesh(slab, 0, 0); // the settings, no mesh
     ++mSlabs;
     mStarted = true;
     mLast = r;
@@ -140,10 +77,7 @@ void RegionMeshStream::push(RegionMesh slab)
     mStats.blocksSkipped += slab.stats.blocksSkipped;
     mStats.cellPasses += slab.stats.cellPasses;
     Slab s;
-    for (const RegionSamplePoint& rec : slab.samplePoints) {
-        s.recordX.push_back(int(std::floor(samplePointIndexPosition(rec.sample).x())));
-    }
-    std::sort(s.recordX.begin(), s.recordX.end());
+    s.recordX = regionRecordX(slab);
     s.mesh = std::move(slab);
     mWindow.push_back(std::move(s));
 
@@ -185,7 +119,7 @@ void RegionMeshStream::commit(std::int64_t blockX, bool last)
     std::vector<std::uint64_t> unweldedKeys;
     std::uint64_t unweldedTriangles = 0;
     for (const Slab& s : mWindow) {
-        parts.push_back(trimmed(s.mesh, from - 1, to + 1));
+        parts.push_back(trimRegionMesh(s.mesh, from - 1, to + 1));
         const RegionMesh& p = parts.back();
         for (std::uint64_t k : p.pointKeys) {
             if (k >= p0 && k < p1) unweldedKeys.push_back(k);

@@ -42,19 +42,25 @@ std::string lower(std::string s)
 // ---------------------------------------------------------------- writing
 
 /// Accumulates output bytes and hands them to the AtomicFile in large blocks, reporting each
-/// block to @a progress (whose stage counts bytes).
+/// block to @a progress (whose stage counts bytes); or, made on a string, appends them to it (the
+/// PLY record bytes of PlyStreamWriter.h's functions).
 class ByteSink
 {
 public:
     ByteSink(AtomicFile& file, Progress& progress)
-        : mFile(file), mProgress(progress)
+        : mFile(&file), mProgress(&progress)
     {
         mBuf.reserve(kBlock + 256);
     }
+    explicit ByteSink(std::string& text) : mText(&text) {}
     ~ByteSink() = default;
     void put(const void* p, size_t n)
     {
         const char* c = static_cast<const char*>(p);
+        if (mText) {
+            mText->append(c, n);
+            return;
+        }
         mBuf.insert(mBuf.end(), c, c + n);
         if (mBuf.size() >= kBlock) flush();
     }
@@ -96,15 +102,17 @@ public:
     }
     void flush()
     {
-        if (!mBuf.empty()) mFile.write(mBuf.data(), mBuf.size());
-        mProgress.advance(mBuf.size());
+        if (mText) return;
+        if (!mBuf.empty()) mFile->write(mBuf.data(), mBuf.size());
+        mProgress->advance(mBuf.size());
         mBuf.clear();
     }
 
 private:
     static constexpr size_t kBlock = size_t(1) << 20;
-    AtomicFile& mFile;
-    Progress& mProgress;
+    AtomicFile* mFile = nullptr;
+    Progress* mProgress = nullptr;
+    std::string* mText = nullptr;
     std::vector<char> mBuf;
 };
 
@@ -1069,6 +1077,29 @@ void PlyStreamWriter::commit()
     progress.finish();
     out.commit();
     mCommitted = true;
+}
+
+std::string plyHeaderBytes(
+    const std::string& path, std::uint64_t points, std::uint64_t faces, bool withNormals, bool binary)
+{
+    checkPlyPoints(points, path);
+    return plyHeader(points, faces, withNormals, binary);
+}
+
+void appendPlyVertexBytes(std::string& out, const std::vector<Vec3s>& points, const std::vector<Vec3s>& normals, bool binary)
+{
+    if (!normals.empty() && normals.size() != points.size()) {
+        OPENVDB_THROW(openvdb::ValueError, "PLY vertex records: " << normals.size() << " normals given for "
+                                                                  << points.size() << " points");
+    }
+    ByteSink sink(out);
+    writePlyVertices(sink, points, normals, binary);
+}
+
+void appendPlyTriangleBytes(std::string& out, const std::vector<openvdb::Vec3I>& triangles, bool binary)
+{
+    ByteSink sink(out);
+    writePlyFaces(sink, triangles, binary);
 }
 
 PolygonMesh readMesh(const std::string& path, std::vector<Vec3s>* normals)

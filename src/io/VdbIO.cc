@@ -695,6 +695,121 @@ bool VdbSlabReader::FileIdentity::operator==(const FileIdentity& o) const
            changed.tv_nsec == o.changed.tv_nsec;
 }
 
+bool VdbSlabReader::isTheCheckedFile(const FileIdentity& now) const
+{
+    FileIdentity checked = mIdentity;
+    if (!mCompareDevice) checked.device = now.device;
+    return now == checked;
+}
+
+namespace {
+
+/// The fixed-size fields of serialize(), little or big endian as this machine is: the bytes
+/// travel between processes of one program, never into a file.
+struct SerialWriter {
+    std::ostringstream os;
+    template <typename T> void put(const T& v) { os.write(reinterpret_cast<const char*>(&v), sizeof(T)); }
+    void text(const std::string& s)
+    {
+        put(std::uint64_t(s.size()));
+        os.write(s.data(), std::streamsize(s.size()));
+    }
+};
+struct SerialReader {
+    std::istringstream is;
+    explicit SerialReader(const std::string& b) : is(b) {}
+    [[noreturn]] static void bad() { OPENVDB_THROW(openvdb::ValueError, "these bytes are not a serialized VdbSlabReader"); }
+    template <typename T> T get()
+    {
+        T v{};
+        if (!is.read(reinterpret_cast<char*>(&v), sizeof(T))) bad();
+        return v;
+    }
+    std::string text()
+    {
+        const std::uint64_t n = get<std::uint64_t>();
+        if (n > (std::uint64_t(1) << 32)) bad();
+        std::string s(size_t(n), '\0');
+        if (n > 0 && !is.read(s.data(), std::streamsize(n))) bad();
+        return s;
+    }
+};
+constexpr std::uint64_t kSerialTag = 0x626363766462534cull; // "bccvdbSL", and a version below
+constexpr std::uint32_t kSerialVersion = 1;
+
+} // namespace
+
+std::string VdbSlabReader::serialize() const
+{
+    SerialWriter w;
+    w.put(kSerialTag);
+    w.put(kSerialVersion);
+    w.text(mPath);
+    w.put(mIdentity);
+    w.put(std::uint64_t(mCartesianGrids));
+    w.put(std::uint64_t(mVolumes.size()));
+    for (const Volume& v : mVolumes) {
+        w.text(v.name);
+        w.put(std::int32_t(v.gridClass));
+        w.put(std::uint8_t(v.isDouble));
+        std::ostringstream t;
+        v.transform->write(t);
+        w.text(t.str());
+        for (int l = 0; l < 2; ++l) {
+            w.put(v.bounds[l]);
+            w.put(std::uint64_t(v.leafColumns[l].size()));
+            for (const auto& c : v.leafColumns[l]) {
+                w.put(std::int32_t(c.first));
+                w.put(c.second);
+            }
+            w.put(v.nodes[l]);
+            w.put(std::uint64_t(v.gridIndex[l]));
+        }
+        w.put(v.wholeBytes);
+    }
+    return w.os.str();
+}
+
+VdbSlabReader VdbSlabReader::deserialize(const std::string& bytes)
+{
+    SerialReader r(bytes);
+    if (r.get<std::uint64_t>() != kSerialTag || r.get<std::uint32_t>() != kSerialVersion) SerialReader::bad();
+    VdbSlabReader out;
+    out.mCompareDevice = false;
+    out.mPath = r.text();
+    out.mIdentity = r.get<FileIdentity>();
+    out.mCartesianGrids = size_t(r.get<std::uint64_t>());
+    const std::uint64_t volumes = r.get<std::uint64_t>();
+    if (volumes > bytes.size()) SerialReader::bad();
+    for (std::uint64_t i = 0; i < volumes; ++i) {
+        Volume v;
+        v.name = r.text();
+        v.gridClass = openvdb::GridClass(r.get<std::int32_t>());
+        v.isDouble = r.get<std::uint8_t>() != 0;
+        std::istringstream t(r.text());
+        openvdb::io::setCurrentVersion(t); // the map as this OpenVDB writes it
+        auto transform = std::make_shared<openvdb::math::Transform>();
+        transform->read(t);
+        if (!t) SerialReader::bad();
+        v.transform = transform;
+        for (int l = 0; l < 2; ++l) {
+            v.bounds[l] = r.get<openvdb::CoordBBox>();
+            const std::uint64_t n = r.get<std::uint64_t>();
+            if (n > bytes.size()) SerialReader::bad();
+            for (std::uint64_t c = 0; c < n; ++c) {
+                const int x = r.get<std::int32_t>();
+                v.leafColumns[l].emplace_back(x, r.get<std::uint64_t>());
+            }
+            v.nodes[l] = r.get<TreeNodeCounts>();
+            v.gridIndex[l] = size_t(r.get<std::uint64_t>());
+        }
+        v.wholeBytes = r.get<std::uint64_t>();
+        out.mVolumes.push_back(std::move(v));
+    }
+    if (r.is.peek() != std::char_traits<char>::eof()) SerialReader::bad();
+    return out;
+}
+
 std::uint64_t VdbSlabReader::leavesInColumns(const Volume& v, int lattice, int xmin, int xmax)
 {
     std::uint64_t n = 0;
@@ -815,7 +930,7 @@ BccFloatGrid VdbSlabReader::readSlab(const Volume& v, int xmin, int xmax) const
 {
     // Another file under the name, or this one written since (size, times, inode): the check
     // no longer holds for it.
-    if (!(fileIdentity(mPath) == mIdentity)) readFailed(mPath, "it has changed since it was checked");
+    if (!isTheCheckedFile(fileIdentity(mPath))) readFailed(mPath, "it has changed since it was checked");
     std::ostringstream what;
     what << "reading x " << xmin << " to " << xmax << " of BCC volume '" << v.name << "' from '" << mPath << "'";
     checkAllocation(slabBytes(v, xmin, xmax), what.str());
@@ -829,7 +944,7 @@ BccFloatGrid VdbSlabReader::readSlab(const Volume& v, int xmin, int xmax) const
         // Still the file checked once it is open (a rename between the two looks would show).
         file.seekg(0, std::ios::end);
         const std::streamoff bytes = file.tellg();
-        if (bytes < 0 || std::uint64_t(bytes) != mIdentity.size || !(fileIdentity(mPath) == mIdentity)) {
+        if (bytes < 0 || std::uint64_t(bytes) != mIdentity.size || !isTheCheckedFile(fileIdentity(mPath))) {
             readFailed(mPath, "it has changed since it was checked");
         }
         file.seekg(0);

@@ -66,4 +66,25 @@ private:
     bool mCommitted = false;
 };
 
+/// @name A PLY file's bytes, for writers that place them themselves
+/// The header, vertex records and face records exactly as writeMesh() and PlyStreamWriter write
+/// them (the same code), for a writer that puts each part of the file at its own offset: the MPI
+/// tool's ranks each write their points' and triangles' records where an exclusive scan of the
+/// record bytes says (docs/regions.md, "Many machines"). A file made of plyHeaderBytes(P, F, ...)
+/// and then the vertex records of P points and the face records of F triangles, in order, is
+/// the one writeMesh() writes for that mesh.
+/// @{
+/// The header of the PLY file @a path.
+/// @throw openvdb::ValueError for more than 2^31 − 1 points (PLY's int indices), naming @a path
+std::string plyHeaderBytes(
+    const std::string& path, std::uint64_t points, std::uint64_t faces, bool withNormals, bool binary);
+/// Append the vertex records of @a points (with @a normals, one per point, or none).
+/// @throw openvdb::ValueError for a number of normals other than 0 or the points'
+void appendPlyVertexBytes(std::string& out, const std::vector<openvdb::Vec3s>& points,
+    const std::vector<openvdb::Vec3s>& normals, bool binary);
+/// Append the face records of @a triangles (bccvdb's winding, PolygonMesh.h; the file gets them
+/// reversed, as writeMesh()), whose corners are indices into the whole file's points.
+void appendPlyTriangleBytes(std::string& out, const std::vector<openvdb::Vec3I>& triangles, bool binary);
+/// @}
+
 } // namespace bccvdb

@@ -64,6 +64,16 @@ public:
     ///        whole); openvdb::ValueError for badly paired BCC grids, as readVdb()
     explicit VdbSlabReader(const std::string& path);
 
+    /// @brief What the check found, as bytes, for other processes that read slabs of the same
+    /// file without checking it again (the MPI tool: one rank checks, every rank reads).
+    std::string serialize() const;
+    /// @brief The reader that @a bytes (serialize()) describe, trusting the check they record.
+    /// @details Its reads still refuse a file that has changed since the check (another inode,
+    ///          size, modification or change time). The device number is not compared: another
+    ///          machine may give the same shared file another one.
+    /// @throw openvdb::ValueError for bytes serialize() did not write
+    static VdbSlabReader deserialize(const std::string& bytes);
+
     const std::string& path() const { return mPath; }
     const std::vector<Volume>& volumes() const { return mVolumes; }
     /// Grids of the file that are not part of a BCC volume (never read by this reader).
@@ -94,8 +104,13 @@ public:
     BccFloatGrid readSlab(const Volume& v, int xmin, int xmax) const;
 
 private:
+    VdbSlabReader() = default;
+    /// The file read now is the one checked (FileIdentity; without the device when deserialized).
+    bool isTheCheckedFile(const FileIdentity& now) const;
+
     std::string mPath;
     FileIdentity mIdentity;
+    bool mCompareDevice = true;
     size_t mCartesianGrids = 0;
     std::vector<Volume> mVolumes;
 };

@@ -1,0 +1,183 @@
+// RegionColumns.cc: a stretch of the mesh between two cut planes (RegionColumns.h,
+// docs/regions.md "Many machines"). The same trimming and keyed merge as the streamed merge
+// (RegionStream.cc), for one stretch whose both ends are known.
+#include "RegionMerge.h"
+
+#include <bccvdb/extract/RegionColumns.h>
+
+#include <tbb/task_arena.h>
+
+#include <algorithm>
+#include <sstream>
+#include <string>
+
+namespace bccvdb {
+
+using namespace detail;
+
+namespace {
+
+/// How far beyond a plane the slabs must reach to hold every record near it: the band, and the
+/// cells that make a point there (within two indices of its sample), rounded up to a block.
+constexpr std::int64_t kCutReach = kRegionFreeBand + 8;
+
+/// Refuse slabs that do not follow each other along x with the same y and z, or that disagree
+/// on the settings.
+void checkSlabs(const std::vector<RegionMesh>& slabs)
+{
+    for (size_t i = 0; i < slabs.size(); ++i) {
+        checkRegionMesh(slabs[i], slabs.front(), i);
+        if (i == 0) continue;
+        const openvdb::CoordBBox &a = slabs[i - 1].region, &b = slabs[i].region;
+        std::ostringstream os;
+        if (std::int64_t(b.min().x()) != std::int64_t(a.max().x()) + 1) {
+            os << "the slabs of a mesh's stretch must follow each other along x: " << b << " after " << a;
+            OPENVDB_THROW(openvdb::ValueError, os.str());
+        }
+        if (b.min().y() != a.min().y() || b.max().y() != a.max().y() || b.min().z() != a.min().z() ||
+            b.max().z() != a.max().z()) {
+            os << "the slabs of a mesh's stretch must span the same y and z: " << b << " after " << a;
+            OPENVDB_THROW(openvdb::ValueError, os.str());
+        }
+    }
+}
+
+/// Whether the slabs hold the anchors from @a x0 to @a x1 (inclusive, along x).
+bool reaches(const std::vector<RegionMesh>& slabs, std::int64_t x0, std::int64_t x1)
+{
+    return !slabs.empty() && std::int64_t(slabs.front().region.min().x()) <= x0 &&
+           std::int64_t(slabs.back().region.max().x()) >= x1;
+}
+
+/// No record of the slabs names a sample within the band of the plane x = 8 @a blockX.
+bool isFree(const std::vector<std::vector<int>>& recordX, std::int64_t blockX)
+{
+    const std::int64_t lo = blockX * 8 - kRegionFreeBand, hi = blockX * 8 + kRegionFreeBand;
+    for (const std::vector<int>& x : recordX) {
+        auto it = std::lower_bound(x.begin(), x.end(), lo);
+        if (it != x.end() && *it <= hi) return false;
+    }
+    return true;
+}
+
+std::vector<std::vector<int>> recordsOf(const std::vector<RegionMesh>& slabs)
+{
+    std::vector<std::vector<int>> x;
+    for (const RegionMesh& s : slabs) x.push_back(regionRecordX(s));
+    return x;
+}
+
+} // namespace
+
+std::vector<std::int64_t> regionCutPlanes(
+    const std::vector<RegionMesh>& slabs, std::int64_t fromBlock, std::int64_t toBlock)
+{
+    checkSlabs(slabs);
+    std::vector<std::int64_t> planes;
+    if (fromBlock > toBlock) return planes;
+    if (!reaches(slabs, fromBlock * 8 - kCutReach, toBlock * 8 + kCutReach - 1)) {
+        std::ostringstream os;
+        os << "to find where a mesh can be cut between x = " << fromBlock * 8 << " and " << toBlock * 8
+           << ", its slabs must hold the anchors " << kCutReach << " indices beyond (they hold "
+           << (slabs.empty() ? std::string("none") : "x " + std::to_string(slabs.front().region.min().x()) + " to " +
+                                                         std::to_string(slabs.back().region.max().x()))
+           << ")";
+        OPENVDB_THROW(openvdb::ValueError, os.str());
+    }
+    const std::vector<std::vector<int>> recordX = recordsOf(slabs);
+    for (std::int64_t k = fromBlock; k <= toBlock; ++k) {
+        if (isFree(recordX, k)) planes.push_back(k);
+    }
+    return planes;
+}
+
+MeshColumns meshColumns(const std::vector<RegionMesh>& slabs, std::int64_t b, std::int64_t e, int threads)
+{
+    if (b > e) OPENVDB_THROW(openvdb::ValueError, "a mesh's stretch must not end (block " << e << ") before it begins (" << b << ")");
+    checkSlabs(slabs);
+    MeshColumns out;
+    out.beginBlock = b;
+    out.endBlock = e;
+    if (b == e) return out;
+    // Every column must meet the slabs (the last one may end inside its column, at the domain's
+    // end).
+    if (!reaches(slabs, b * 8, e * 8 - 8)) {
+        std::ostringstream os;
+        os << "the slabs do not hold the mesh's stretch x = " << b * 8 << " to " << e * 8 - 1;
+        OPENVDB_THROW(openvdb::ValueError, os.str());
+    }
+    // The ends must be cut planes wherever the slabs can tell (the check inside the mechanism:
+    // a caller that cuts elsewhere gets an error, not a subtly different weld).
+    const std::vector<std::vector<int>> recordX = recordsOf(slabs);
+    for (std::int64_t plane : {b, e}) {
+        if (reaches(slabs, plane * 8 - kCutReach, plane * 8 + kCutReach - 1) && !isFree(recordX, plane)) {
+            std::ostringstream os;
+            os << "the mesh cannot be cut at x = " << plane * 8 << ": points on, or snapped onto, samples lie within "
+               << kRegionFreeBand << " indices of it (regionCutPlanes() gives the planes it can be cut at)";
+            OPENVDB_THROW(openvdb::ValueError, os.str());
+        }
+    }
+
+    // The columns with one block of context on each side (as the streamed merge): every
+    // triangle at a point of the stretch is there, and no weld decision near the context's outer
+    // ends reaches the stretch (its ends are cut planes).
+    std::vector<RegionMesh> parts;
+    const std::uint64_t p0 = pointKeyFloor(b), p1 = pointKeyFloor(e);
+    const std::uint64_t a0 = anchorKeyFloor(b), a1 = anchorKeyFloor(e);
+    std::vector<std::uint64_t> unweldedKeys;
+    std::uint64_t unweldedTriangles = 0;
+    for (const RegionMesh& s : slabs) {
+        const openvdb::CoordBBox& r = s.region;
+        if (std::int64_t(r.min().x()) >= b * 8 && std::int64_t(r.max().x()) < e * 8) {
+            out.stats.cellsVisited += s.stats.cellsVisited;
+            out.stats.cellsIntersected += s.stats.cellsIntersected;
+            out.stats.blocksVisited += s.stats.blocksVisited;
+            out.stats.blocksSkipped += s.stats.blocksSkipped;
+            out.stats.cellPasses += s.stats.cellPasses;
+        }
+        if (std::int64_t(r.max().x()) < (b - 1) * 8 || std::int64_t(r.min().x()) >= (e + 1) * 8) continue;
+        parts.push_back(trimRegionMesh(s, b - 1, e + 1));
+        const RegionMesh& p = parts.back();
+        for (std::uint64_t k : p.pointKeys) {
+            if (k >= p0 && k < p1) unweldedKeys.push_back(k);
+        }
+        for (std::uint64_t a : p.triangleAnchors) unweldedTriangles += (a >= a0 && a < a1) ? 1 : 0;
+    }
+    std::sort(unweldedKeys.begin(), unweldedKeys.end());
+    const std::uint64_t unweldedPoints =
+        std::uint64_t(std::unique(unweldedKeys.begin(), unweldedKeys.end()) - unweldedKeys.begin());
+    std::vector<std::uint64_t>().swap(unweldedKeys);
+
+    MergedRegionKeys keys;
+    ExtractionResult merged;
+    if (threads > 0) {
+        tbb::task_arena arena(threads);
+        arena.execute([&] { merged = mergeRegionMeshesKeyed(parts, &keys); });
+    } else {
+        merged = mergeRegionMeshesKeyed(parts, &keys);
+    }
+    parts.clear();
+    const std::vector<std::uint64_t>& pk = keys.pointKeys;
+    const std::vector<std::uint64_t>& ak = keys.triangleAnchors;
+    const size_t i0 = size_t(std::lower_bound(pk.begin(), pk.end(), p0) - pk.begin());
+    const size_t i1 = size_t(std::lower_bound(pk.begin(), pk.end(), p1) - pk.begin());
+    const size_t t0 = size_t(std::lower_bound(ak.begin(), ak.end(), a0) - ak.begin());
+    const size_t t1 = size_t(std::lower_bound(ak.begin(), ak.end(), a1) - ak.begin());
+    out.points.assign(merged.mesh.points.begin() + std::ptrdiff_t(i0), merged.mesh.points.begin() + std::ptrdiff_t(i1));
+    out.pointKeys.assign(pk.begin() + std::ptrdiff_t(i0), pk.begin() + std::ptrdiff_t(i1));
+    out.triangles.reserve(t1 - t0);
+    for (size_t t = t0; t < t1; ++t) {
+        const openvdb::Vec3I& tri = merged.mesh.triangles[t];
+        out.triangles.push_back({pk[tri[0]], pk[tri[1]], pk[tri[2]]});
+    }
+    out.stats.points = i1 - i0;
+    out.stats.triangles = t1 - t0;
+    out.stats.weldedPoints = unweldedPoints - (i1 - i0);
+    out.stats.weldedTriangles = unweldedTriangles - (t1 - t0);
+    for (const auto& k : keys.keptApart) {
+        if (k.first >= p0 && k.first < p1) out.stats.pointsKeptApart += k.second;
+    }
+    return out;
+}
+
+} // namespace bccvdb

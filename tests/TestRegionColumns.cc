@@ -1,0 +1,278 @@
+// TestRegionColumns.cc: stretches of a mesh between cut planes (RegionColumns.h) and the slab
+// partition by leaves (SlabPartition.h), the two halves of the MPI tool's work that need no MPI
+// (issue 14, part 3). Stretches made on their own from only the slabs around them, put one
+// after the other with their corners resolved by key, are the whole extraction's mesh, weld and
+// snapping included; the partition's cuts are where a brute-force search puts them.
+#include <bccvdb/core/Synthetic.h>
+#include <bccvdb/extract/Extract.h>
+#include <bccvdb/extract/Region.h>
+#include <bccvdb/extract/RegionColumns.h>
+#include <bccvdb/outofcore/SlabPartition.h>
+
+#include "RegionTestVolumes.h"
+#include "TestUtil.h"
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <map>
+#include <random>
+
+using namespace bccvdb;
+using bccvdb::testutil::bccMethods;
+using openvdb::Coord;
+using openvdb::CoordBBox;
+
+namespace {
+
+/// Slabs of 8 anchors on the block grid that tile @a domain along x and span it along y and z.
+std::vector<CoordBBox> blockSlabs(const CoordBBox& domain)
+{
+    CoordBBox d = domain;
+    d.min().setX(d.min().x() & ~7);
+    return partitionRegion(d, Coord(8, d.dim().y(), d.dim().z()));
+}
+
+/// The slabs of @a all whose anchors meet [x0, x1].
+std::vector<RegionMesh> slabsMeeting(const std::vector<RegionMesh>& all, std::int64_t x0, std::int64_t x1)
+{
+    std::vector<RegionMesh> out;
+    for (const RegionMesh& s : all) {
+        if (s.region.max().x() >= x0 && s.region.min().x() <= x1) out.push_back(s);
+    }
+    return out;
+}
+
+/// Cut the mesh at @a cuts (block planes between the domain's first and last), make each
+/// stretch from only the slabs within one block of it, and expect the stretches, concatenated,
+/// to be the whole extraction's mesh.
+template <typename TreeT>
+void expectStretchesAreTheWhole(const BccGrid<TreeT>& g, double iso, Method m, const ExtractionOptions& o,
+    const std::vector<std::int64_t>& cuts, const std::string& what)
+{
+    ExtractionOptions counting = o;
+    counting.countVisitedCells = true;
+    const ExtractionResult whole = extractIsosurface(g, iso, m, counting);
+    const CoordBBox domain = regionDomain(g, m);
+    std::vector<RegionMesh> slabs;
+    for (const CoordBBox& b : blockSlabs(domain)) slabs.push_back(extractRegion(g, b, iso, m, counting));
+    std::vector<std::int64_t> planes = {std::int64_t(slabs.front().region.min().x()) >> 3};
+    planes.insert(planes.end(), cuts.begin(), cuts.end());
+    planes.push_back((std::int64_t(slabs.back().region.max().x()) >> 3) + 1);
+
+    std::vector<MeshColumns> parts;
+    for (size_t i = 0; i + 1 < planes.size(); ++i) {
+        parts.push_back(meshColumns(slabsMeeting(slabs, planes[i] * 8 - 8, planes[i + 1] * 8 + 7), planes[i], planes[i + 1]));
+    }
+    // Every key to its index in the concatenation, then the triangles by key.
+    PolygonMesh mesh;
+    ExtractionStats stats;
+    std::map<std::uint64_t, openvdb::Index32> index;
+    for (const MeshColumns& p : parts) {
+        ASSERT_EQ(p.points.size(), p.pointKeys.size()) << what;
+        for (size_t i = 0; i < p.points.size(); ++i) {
+            EXPECT_TRUE(index.emplace(p.pointKeys[i], openvdb::Index32(mesh.points.size())).second) << what << ": a key twice";
+            mesh.points.push_back(p.points[i]);
+        }
+        stats.points += p.stats.points;
+        stats.triangles += p.stats.triangles;
+        stats.cellsIntersected += p.stats.cellsIntersected;
+        stats.cellsVisited += p.stats.cellsVisited;
+        stats.weldedPoints += p.stats.weldedPoints;
+        stats.weldedTriangles += p.stats.weldedTriangles;
+        stats.pointsKeptApart += p.stats.pointsKeptApart;
+    }
+    size_t unresolved = 0;
+    for (const MeshColumns& p : parts) {
+        for (const auto& t : p.triangles) {
+            openvdb::Vec3I tri;
+            for (int k = 0; k < 3; ++k) {
+                auto it = index.find(t[size_t(k)]);
+                if (it == index.end()) {
+                    ++unresolved;
+                    tri[k] = 0;
+                } else {
+                    tri[k] = it->second;
+                }
+            }
+            mesh.triangles.push_back(tri);
+        }
+    }
+    EXPECT_EQ(unresolved, 0u) << what << ": a corner no stretch holds";
+    ASSERT_EQ(mesh.points.size(), whole.mesh.points.size()) << what;
+    ASSERT_EQ(mesh.triangles.size(), whole.mesh.triangles.size()) << what;
+    size_t badPoints = 0, badTriangles = 0;
+    for (size_t i = 0; i < mesh.points.size(); ++i) badPoints += mesh.points[i] == whole.mesh.points[i] ? 0 : 1;
+    for (size_t i = 0; i < mesh.triangles.size(); ++i) badTriangles += mesh.triangles[i] == whole.mesh.triangles[i] ? 0 : 1;
+    EXPECT_EQ(badPoints, 0u) << what;
+    EXPECT_EQ(badTriangles, 0u) << what;
+    bccvdb::testutil::expectSameMeshStats(stats, whole.stats, what);
+}
+
+/// The cut planes of @a g's mesh that the block slabs can judge (24 indices inside its domain).
+template <typename TreeT>
+std::vector<std::int64_t> cutPlanes(const BccGrid<TreeT>& g, double iso, Method m, const ExtractionOptions& o)
+{
+    std::vector<RegionMesh> slabs;
+    for (const CoordBBox& b : blockSlabs(regionDomain(g, m))) slabs.push_back(extractRegion(g, b, iso, m, o));
+    const std::int64_t first = (std::int64_t(slabs.front().region.min().x()) >> 3) + 3;
+    const std::int64_t last = (std::int64_t(slabs.back().region.max().x()) - 23) >> 3;
+    return regionCutPlanes(slabs, first, last);
+}
+
+/// Every other cut plane, and every one.
+std::vector<std::vector<std::int64_t>> cutChoices(const std::vector<std::int64_t>& planes)
+{
+    std::vector<std::int64_t> everyOther;
+    for (size_t i = 0; i < planes.size(); i += 2) everyOther.push_back(planes[i]);
+    return {planes, everyOther};
+}
+
+} // namespace
+
+TEST(RegionColumns, StretchesBetweenCutPlanesAreTheWholeMesh)
+{
+    // Radius 40.3: no sample on the surface, so every block plane is a cut plane.
+    const BccFloatGrid sphere = createBccLevelSetSphere<openvdb::FloatTree>(40.3, openvdb::Vec3d(0.0), 1.0, 3.0);
+    for (Method m : bccMethods()) {
+        const std::vector<std::int64_t> planes = cutPlanes(sphere, 0.0, m, {});
+        EXPECT_GE(planes.size(), 5u) << methodName(m);
+        for (const auto& cuts : cutChoices(planes)) {
+            expectStretchesAreTheWhole(sphere, 0.0, m, {}, cuts, std::string("sphere 40.3 ") + methodName(m));
+        }
+    }
+}
+
+TEST(RegionColumns, WeldedSamplesAndSaddlesDecideTheCutPlanes)
+{
+    // Dimples of samples at the isovalue, and random fields with saddles there: the planes near
+    // them are not cut planes, and cutting at the others still gives the whole mesh, points kept
+    // apart included.
+    const BccFloatGrid dimples = testutil::sphereWithDimples(50.3);
+    const BccFloatGrid saddles = testutil::longRandomField(7, 200, {{30, 60}, {120, 126}});
+    for (Method m : bccMethods()) {
+        const std::vector<std::int64_t> dp = cutPlanes(dimples, 0.0, m, {});
+        const RegionMesh all = extractRegion(dimples, regionDomain(dimples, m), 0.0, m, {});
+        ASSERT_FALSE(all.samplePoints.empty());
+        const size_t judged = size_t(((regionDomain(dimples, m).max().x() - 23) >> 3) -
+                                     ((regionDomain(dimples, m).min().x() & ~7) >> 3) - 2);
+        EXPECT_LT(dp.size(), judged) << methodName(m) << ": the dimples make some planes uncuttable";
+        for (const auto& cuts : cutChoices(dp)) {
+            expectStretchesAreTheWhole(dimples, 0.0, m, {}, cuts, std::string("dimples ") + methodName(m));
+        }
+        const std::vector<std::int64_t> sp = cutPlanes(saddles, 0.0, m, {});
+        for (std::int64_t p : sp) {
+            EXPECT_FALSE(p * 8 >= 30 - 40 - 16 && p * 8 <= 60 - 40 + 16) << "a cut plane beside the saddles at x = " << p * 8;
+        }
+        expectStretchesAreTheWhole(saddles, 0.0, m, {}, sp, std::string("saddles ") + methodName(m));
+    }
+}
+
+TEST(RegionColumns, SnappingLeavesNoCutPlaneAndDoubleGridsCutAsFloat)
+{
+    // Snapping puts records all over the surface: no plane inside can be cut, and the one
+    // stretch is the whole mesh.
+    const BccFloatGrid g = createBccLevelSetSphere<openvdb::FloatTree>(20.3, openvdb::Vec3d(0.0), 1.0, 3.0);
+    ExtractionOptions snap;
+    snap.snap = 0.3;
+    for (Method m : {Method::MT, Method::MMH}) {
+        const std::vector<std::int64_t> planes = cutPlanes(g, 0.0, m, snap);
+        for (std::int64_t p : planes) EXPECT_GT(std::abs(p * 8), 20 + 16) << "a cut plane through the snapped sphere";
+        expectStretchesAreTheWhole(g, 0.0, m, snap, planes, std::string("snapped sphere ") + methodName(m));
+    }
+    const BccDoubleGrid d = createBccLevelSetSphere<openvdb::DoubleTree>(30.3, openvdb::Vec3d(0.5), 1.0, 3.0);
+    expectStretchesAreTheWhole(d, 0.0, Method::MMO, {}, cutPlanes(d, 0.0, Method::MMO, {}), "double sphere mmo");
+}
+
+TEST(RegionColumns, CuttingWhereTheWeldWorksIsRefused)
+{
+    const BccFloatGrid g = testutil::sphereWithDimples(50.3);
+    const Method m = Method::MT;
+    std::vector<RegionMesh> slabs;
+    for (const CoordBBox& b : blockSlabs(regionDomain(g, m))) slabs.push_back(extractRegion(g, b, 0.0, m, {}));
+    // x = 0 holds a dimple: the planes within 16 indices are not cut planes, x = -24 is, and a
+    // stretch from there to x = 0 is refused when the slabs show it.
+    const std::vector<std::int64_t> planes = regionCutPlanes(slabs, -3, 3);
+    EXPECT_EQ(planes, (std::vector<std::int64_t>{-3, 3}));
+    try {
+        meshColumns(slabs, -3, 0);
+        FAIL() << "a stretch ending beside welded samples was made";
+    } catch (const openvdb::ValueError& e) {
+        EXPECT_NE(std::string(e.what()).find("cannot be cut at x = 0"), std::string::npos) << e.what();
+    }
+    EXPECT_THROW(meshColumns(slabs, 2, 1), openvdb::ValueError);
+    // Too few slabs to judge a plane, or to hold the stretch.
+    EXPECT_THROW(regionCutPlanes(slabsMeeting(slabs, -8, 7), 0, 0), openvdb::ValueError);
+    EXPECT_THROW(meshColumns(slabsMeeting(slabs, 0, 7), -1, 1), openvdb::ValueError);
+    // Slabs with a gap.
+    std::vector<RegionMesh> gap = slabsMeeting(slabs, -16, 15);
+    gap.erase(gap.begin() + 1);
+    EXPECT_THROW(meshColumns(gap, -1, 1), openvdb::ValueError);
+}
+
+TEST(SlabPartition, CutsWhereTheRunningSumOfLeavesIsNearestItsShare)
+{
+    // Four equal columns into two parts; one heavy column leaves a part empty.
+    const SlabPartition even = partitionColumns({{0, 10}, {1, 10}, {2, 10}, {3, 10}}, 0, 4, 2);
+    EXPECT_EQ(even.begins, (std::vector<std::int64_t>{0, 16, 32}));
+    EXPECT_EQ(even.leaves, (std::vector<std::uint64_t>{20, 20}));
+    EXPECT_DOUBLE_EQ(even.imbalance(), 1.0);
+    const SlabPartition heavy = partitionColumns({{0, 1}, {1, 100}, {2, 1}}, 0, 3, 3);
+    EXPECT_EQ(heavy.leaves.size(), 3u);
+    EXPECT_EQ(heavy.leaves[0] + heavy.leaves[1] + heavy.leaves[2], 102u);
+    EXPECT_EQ(heavy.leaves, (std::vector<std::uint64_t>{1, 100, 1}));
+    EXPECT_NEAR(heavy.imbalance(), 100.0 * 3 / 102, 1e-12);
+    // More parts than columns: empty parts, every leaf still in one.
+    const SlabPartition many = partitionColumns({{-2, 5}, {7, 5}}, -3, 9, 6);
+    EXPECT_EQ(many.begins.front(), -24);
+    EXPECT_EQ(many.begins.back(), 72);
+    EXPECT_EQ(many.leaves[0] + many.leaves[1] + many.leaves[2] + many.leaves[3] + many.leaves[4] + many.leaves[5], 10u);
+    EXPECT_THROW(partitionColumns({{0, 1}}, 0, 1, 0), openvdb::ValueError);
+    EXPECT_THROW(partitionColumns({{0, 1}}, 1, 1, 2), openvdb::ValueError);
+
+    // Random columns against a brute-force search: the r-th cut is the column plane whose running
+    // sum is nearest r/parts of the total (the lower on a tie), never below the cut before.
+    std::mt19937 rng(3);
+    for (int trial = 0; trial < 200; ++trial) {
+        const int n = 1 + int(rng() % 40), parts = 1 + int(rng() % 12);
+        std::vector<std::pair<int, std::uint64_t>> columns;
+        for (int c = 0; c < n; ++c) {
+            if (rng() % 4 != 0) columns.emplace_back(c - 10, std::uint64_t(rng() % 50));
+        }
+        const SlabPartition p = partitionColumns(columns, -10, n - 10, parts);
+        ASSERT_EQ(p.begins.size(), size_t(parts) + 1);
+        std::uint64_t total = 0;
+        for (const auto& c : columns) total += c.second;
+        auto below = [&](std::int64_t plane) {
+            std::uint64_t s = 0;
+            for (const auto& c : columns) s += c.first < plane ? c.second : 0;
+            return s;
+        };
+        std::int64_t previous = -10;
+        std::uint64_t sum = 0;
+        for (int r = 1; r < parts; ++r) {
+            const long double target = (long double)total * r / parts;
+            std::int64_t best = -10;
+            long double bestGap = 1e30L;
+            for (std::int64_t plane = -10; plane <= n - 10; ++plane) {
+                const long double gap = std::fabs((long double)below(plane) - target);
+                if (gap < bestGap) {
+                    bestGap = gap;
+                    best = plane;
+                }
+            }
+            // Planes between columns with no leaves share a sum: any of them is as near; the
+            // partition takes the first, as the brute force does.
+            best = std::max(best, previous);
+            if (total == 0) best = -10;
+            EXPECT_EQ(p.begins[size_t(r)], best * 8) << "trial " << trial << " cut " << r;
+            previous = p.begins[size_t(r)] / 8;
+        }
+        for (std::uint64_t l : p.leaves) sum += l;
+        EXPECT_EQ(sum, total);
+        for (int r = 0; r < parts; ++r) {
+            EXPECT_EQ(p.leaves[size_t(r)], below(p.begins[size_t(r) + 1] / 8) - below(p.begins[size_t(r)] / 8));
+        }
+    }
+}
