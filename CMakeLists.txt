@@ -137,6 +137,22 @@ target_link_libraries(vdb_bcc_actions PUBLIC bccvdb vdb_bcc_args)
 add_executable(vdb_bcc houdini_free_tools/vdb_bcc.cc)
 target_link_libraries(vdb_bcc PRIVATE vdb_bcc_actions)
 
+# vdb_bcc_mpi: -read F.vdb -mesh ... -write OUT.ply on many processes (issue 14, part 3), with
+# Debian's OpenMPI (libopenmpi-dev, openmpi-bin). AUTO builds it when MPI is found; ON (CI)
+# fails without it.
+set(BCCVDB_MPI AUTO CACHE STRING "Build vdb_bcc_mpi: AUTO (when MPI is found), ON (required) or OFF")
+set_property(CACHE BCCVDB_MPI PROPERTY STRINGS AUTO ON OFF)
+if(BCCVDB_MPI STREQUAL "ON")
+    find_package(MPI REQUIRED COMPONENTS CXX)
+elseif(BCCVDB_MPI STREQUAL "AUTO")
+    find_package(MPI QUIET COMPONENTS CXX)
+endif()
+if(NOT BCCVDB_MPI STREQUAL "OFF" AND MPI_CXX_FOUND)
+    add_executable(vdb_bcc_mpi houdini_free_tools/mpi/vdb_bcc_mpi.cc)
+    target_link_libraries(vdb_bcc_mpi PRIVATE vdb_bcc_actions MPI::MPI_CXX)
+    set(BCCVDB_HAVE_MPI ON)
+endif()
+
 if(BCCVDB_BUILD_BENCH)
     # One executable per bench/*.cc; each prints its own tables (medians and ratios).
     file(GLOB BCCVDB_BENCH_SOURCES CONFIGURE_DEPENDS ${CMAKE_CURRENT_SOURCE_DIR}/bench/*.cc)
@@ -185,6 +201,20 @@ if(BCCVDB_BUILD_TESTS)
     endforeach()
     set_tests_properties(LayeredIncludes.upward PROPERTIES
         PASS_REGULAR_EXPRESSION "No such file or directory|file not found")
+
+    # vdb_bcc_mpi on 1, 2 and 3 ranks (3 oversubscribe 2 cores) writes vdb_bcc's PLY byte for
+    # byte; its refusals are one line, on every rank count (tests/mpi/mpi_mesh.sh).
+    if(BCCVDB_HAVE_MPI)
+        foreach(_np 1 2 3)
+            foreach(_case sphere welded snapped options errors)
+                add_test(NAME Mpi.${_case}.np${_np}
+                    COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/mpi/mpi_mesh.sh $<TARGET_FILE:vdb_bcc>
+                            $<TARGET_FILE:vdb_bcc_mpi> ${MPIEXEC_EXECUTABLE} ${_np} ${_case})
+                # OpenMPI's own allocations outlive MPI_Finalize (not ours to free).
+                set_tests_properties(Mpi.${_case}.np${_np} PROPERTIES ENVIRONMENT "ASAN_OPTIONS=detect_leaks=0")
+            endforeach()
+        endforeach()
+    endif()
 endif()
 
 # `cmake --install`: the library, its headers, vdb_bcc and the plotting script it runs, the CMake

@@ -124,6 +124,15 @@ std::vector<double> parseSnap(const std::string& text, bool many);
 /// snap= (or snap=A,B,... with @a many), checked when the command line is parsed.
 OptionSpec snapSpec(bool many);
 std::vector<BoundaryConvention> conventionsOption(const Action& action); ///< boundary= of sweeps (all)
+/// -mesh's isovalue: iso=, or a level set's 0 and a fog volume's 0.5 (as vdb_tool's -ls2mesh and
+/// -fog2mesh); @throw UsageError for another grid class without iso=
+double meshIsovalue(const Action& action, const std::string& volumeName, openvdb::GridClass cls);
+/// -mesh's extraction options: boundary=, threads=, weld=, snap=, normals=gradient (the caller
+/// reads the other normals=), visited cells counted, the state's interrupter.
+ExtractionOptions meshExtractionOptions(const Action& action, const ToolState& state);
+/// The lines -mesh prints for a mesh made (vdb_bcc, vdb_bcc_mpi): its figures, and the weld's
+/// where it merged points.
+void printMeshStats(const std::string& meshName, const ExtractionStats& stats, double snap, double seconds);
 
 /// Option declarations with the library's names as their choices.
 OptionSpec filterSpec(const std::string& help);

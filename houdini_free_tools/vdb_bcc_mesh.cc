@@ -13,6 +13,45 @@
 namespace bccvdb {
 namespace tool {
 
+double meshIsovalue(const Action& a, const std::string& volumeName, openvdb::GridClass cls)
+{
+    // Like vdb_tool's -ls2mesh and -fog2mesh.
+    if (!a.has("iso") && cls != openvdb::GRID_LEVEL_SET && cls != openvdb::GRID_FOG_VOLUME) {
+        throw UsageError("-mesh: give the isovalue, iso=VALUE ('" + volumeName +
+                         "' is neither a level set, meshed at 0 by default, nor a fog volume, at 0.5)");
+    }
+    return a.getDouble("iso", cls == openvdb::GRID_LEVEL_SET ? 0.0 : 0.5);
+}
+
+ExtractionOptions meshExtractionOptions(const Action& a, const ToolState& state)
+{
+    ExtractionOptions opt;
+    opt.boundary = boundaryOption(a);
+    opt.threads = a.getInt("threads", 0);
+    opt.countVisitedCells = true; // reported
+    opt.interrupter = state.interrupter;
+    opt.gradientNormals = a.get("normals", "gradient") == "gradient";
+    opt.weldSamplePoints = a.get("weld", "on") == "on";
+    opt.snap = parseSnap(a.get("snap", "0"), false).front();
+    return opt;
+}
+
+void printMeshStats(const std::string& meshName, const ExtractionStats& st, double snap, double secondsTaken)
+{
+    std::ostringstream os;
+    os << "mesh " << meshName << ": " << st.cellsVisited << " cells visited, " << st.cellsIntersected
+       << " intersected, " << st.triangles << " triangles, " << st.points << " points, " << std::fixed
+       << std::setprecision(3) << st.trianglesPerCell() << " triangles/cell, " << secondsTaken << " s\n";
+    if (st.weldedPoints > 0 || st.pointsKeptApart > 0) {
+        os << (snap > 0.0 ? "  samples at the isovalue or snapped onto: " : "  samples at the isovalue: ")
+           << st.weldedPoints << " points merged into the samples' own, " << st.weldedTriangles
+           << " degenerate triangles removed";
+        if (st.pointsKeptApart > 0) os << ", " << st.pointsKeptApart << " points kept apart where merging would pinch the surface";
+        os << "\n";
+    }
+    std::cout << os.str();
+}
+
 namespace {
 
 /// With chunk=N: the volume meshed region by region, in boxes of N³ anchors that tile its
@@ -33,31 +72,6 @@ ExtractionResult meshByRegions(const GridT& grid, const openvdb::CoordBBox& doma
     return r;
 }
 
-/// Like vdb_tool's -ls2mesh and -fog2mesh: a level set's surface is at 0, a fog volume's at
-/// 0.5; any other grid needs the isovalue said.
-double isoOption(const Action& a, const ToolVolume& v, openvdb::GridClass cls)
-{
-    if (!a.has("iso") && cls != openvdb::GRID_LEVEL_SET && cls != openvdb::GRID_FOG_VOLUME) {
-        throw UsageError("-mesh: give the isovalue, iso=VALUE ('" + v.name +
-                         "' is neither a level set, meshed at 0 by default, nor a fog volume, at 0.5)");
-    }
-    return a.getDouble("iso", cls == openvdb::GRID_LEVEL_SET ? 0.0 : 0.5);
-}
-
-/// The extraction options -mesh takes (normals= is read by the caller).
-ExtractionOptions extractionOptions(const Action& a, const ToolState& state)
-{
-    ExtractionOptions opt;
-    opt.boundary = boundaryOption(a);
-    opt.threads = a.getInt("threads", 0);
-    opt.countVisitedCells = true; // reported
-    opt.interrupter = state.interrupter;
-    opt.gradientNormals = a.get("normals", "gradient") == "gradient";
-    opt.weldSamplePoints = a.get("weld", "on") == "on";
-    opt.snap = parseSnap(a.get("snap", "0"), false).front();
-    return opt;
-}
-
 /// -mesh of an out-of-core volume: what -write FILE.ply will make, slab by slab.
 void deferMesh(const Action& a, ToolState& state, const ToolVolume& v, int chunk)
 {
@@ -73,9 +87,9 @@ void deferMesh(const Action& a, ToolState& state, const ToolVolume& v, int chunk
     DeferredMesh d;
     d.file = v.outOfCore;
     d.volume = v.name;
-    d.isovalue = isoOption(a, v, o.gridClass);
+    d.isovalue = meshIsovalue(a, v.name, o.gridClass);
     d.method = m;
-    d.options.extraction = extractionOptions(a, state);
+    d.options.extraction = meshExtractionOptions(a, state);
     d.options.slabWidth = chunk;
     d.options.inputs = state.inputs;
     std::ostringstream isoText;
@@ -101,8 +115,8 @@ void actionMesh(const Action& a, ToolState& state)
     const bool meshesCartesian = m == Method::MC ? v.cartesian != nullptr : !v.bcc;
     const openvdb::GridClass cls =
         meshesCartesian ? v.cartesian->getGridClass() : v.bcc->primary().getGridClass();
-    const double iso = isoOption(a, v, cls);
-    const ExtractionOptions opt = extractionOptions(a, state);
+    const double iso = meshIsovalue(a, v.name, cls);
+    const ExtractionOptions opt = meshExtractionOptions(a, state);
     const std::string normals = a.get("normals", "gradient");
     const ProgressLabel label(state, v.name);
     ExtractionResult result;
@@ -161,21 +175,7 @@ void actionMesh(const Action& a, ToolState& state)
         state.meshName.clear();
         throw openvdb::ValueError(os.str());
     }
-    std::cout << "mesh " << state.meshName << ": " << st.cellsVisited << " cells visited, "
-              << st.cellsIntersected << " intersected, " << st.triangles << " triangles, "
-              << st.points << " points, " << std::fixed << std::setprecision(3)
-              << st.trianglesPerCell() << " triangles/cell, " << seconds(t0) << " s\n";
-    if (st.weldedPoints > 0 || st.pointsKeptApart > 0) {
-        std::cout << (opt.snap > 0.0 ? "  samples at the isovalue or snapped onto: " : "  samples at the isovalue: ")
-                  << st.weldedPoints << " points merged into the samples' own, "
-                  << st.weldedTriangles << " degenerate triangles removed";
-        if (st.pointsKeptApart > 0) {
-            std::cout << ", " << st.pointsKeptApart
-                      << " points kept apart where merging would pinch the surface";
-        }
-        std::cout << "\n";
-    }
-    std::cout.unsetf(std::ios::fixed);
+    printMeshStats(state.meshName, st, opt.snap, seconds(t0));
 }
 
 const ActionRegistration registration{80,

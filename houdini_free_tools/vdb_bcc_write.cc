@@ -40,22 +40,12 @@ void writeDeferredMesh(const Action& a, ToolState& state, const std::string& pat
         throw;
     }
     const ExtractionStats& st = r.stats;
-    std::cout << "mesh " << state.meshName << ": " << st.cellsVisited << " cells visited, " << st.cellsIntersected
-              << " intersected, " << st.triangles << " triangles, " << st.points << " points, " << std::fixed
-              << std::setprecision(3) << st.trianglesPerCell() << " triangles/cell, " << seconds(t0) << " s\n";
-    std::cout.unsetf(std::ios::fixed);
+    printMeshStats(state.meshName, st, opt.extraction.snap, seconds(t0));
     std::cout << "  out of core: " << r.slabs << " slabs of " << r.slabWidth << " anchors in " << r.reads
               << " reads of the file (" << r.readSpan << " indices or more), at most "
               << r.mostSlabsHeld << " slab meshes held (" << formatBytes(r.mostHeldBytes) << "), largest slab read "
               << formatBytes(r.mostSlabBytes) << "; seconds reading " << r.readSeconds << ", extracting "
               << r.extractSeconds << ", merging " << r.mergeSeconds << ", normals and writing " << r.writeSeconds << "\n";
-    if (st.weldedPoints > 0 || st.pointsKeptApart > 0) {
-        std::cout << "  samples at the isovalue" << (opt.extraction.snap > 0.0 ? " or snapped onto: " : ": ")
-                  << st.weldedPoints << " points merged into the samples' own, " << st.weldedTriangles
-                  << " degenerate triangles removed";
-        if (st.pointsKeptApart > 0) std::cout << ", " << st.pointsKeptApart << " points kept apart where merging would pinch the surface";
-        std::cout << "\n";
-    }
     std::cout << "wrote " << path << ": " << st.points << " points, " << st.triangles << " triangles"
               << (opt.extraction.gradientNormals ? ", normals" : "") << "\n";
 }

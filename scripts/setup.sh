@@ -10,6 +10,8 @@ packages=(cmake ninja-build g++ pkg-config
     libopenvdb-dev libboost-iostreams-dev libtbb-dev libblosc-dev
     libgtest-dev libbenchmark-dev
     libembree-dev libpng-dev libfreetype-dev fonts-dejavu-core
+    # vdb_bcc_mpi (many processes, issue 14) and its tests under mpirun.
+    libopenmpi-dev openmpi-bin
     libopenvdb-tools python3-openvdb python3-numpy python3-matplotlib
     # The Python module (python/) for Debian's python3, and its tests: pytest, and scikit-image's
     # marching_cubes as a reference (with SciPy about 120 MB, the largest of these).

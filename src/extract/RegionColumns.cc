@@ -91,6 +91,16 @@ std::vector<std::int64_t> regionCutPlanes(
     return planes;
 }
 
+int stretchOfPointKey(const std::vector<std::int64_t>& planes, std::uint64_t key)
+{
+    // The last plane whose first key is at most @a key; empty stretches (equal planes) are
+    // skipped, since upper_bound passes every plane with that first key.
+    auto it = std::upper_bound(planes.begin(), planes.end(), key,
+        [](std::uint64_t k, std::int64_t plane) { return k < pointKeyFloor(plane); });
+    if (it == planes.begin() || it == planes.end()) return -1;
+    return int(it - planes.begin()) - 1;
+}
+
 MeshColumns meshColumns(const std::vector<RegionMesh>& slabs, std::int64_t b, std::int64_t e, int threads)
 {
     if (b > e) OPENVDB_THROW(openvdb::ValueError, "a mesh's stretch must not end (block " << e << ") before it begins (" << b << ")");

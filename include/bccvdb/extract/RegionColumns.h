@@ -67,4 +67,9 @@ struct MeshColumns {
 MeshColumns meshColumns(
     const std::vector<RegionMesh>& slabs, std::int64_t beginBlock, std::int64_t endBlock, int threads = 0);
 
+/// @brief Which of the stretches between consecutive block planes @a planes (non-decreasing)
+/// holds the point of @a key, as meshColumns() puts points in stretches: its index, or -1 when
+/// the key lies before the first plane or at or after the last.
+int stretchOfPointKey(const std::vector<std::int64_t>& planes, std::uint64_t key);
+
 } // namespace bccvdb

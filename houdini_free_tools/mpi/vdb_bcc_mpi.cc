@@ -1,0 +1,586 @@
+// vdb_bcc_mpi: vdb_bcc's `-read F.vdb -mesh ... -write OUT.ply` on many processes (MPI; issue 14,
+// part 3; docs/regions.md, "Many machines"). Rank 0 checks the file and hands what it found to
+// the others; the volume's anchors are cut into slabs along x balanced by their leaves
+// (SlabPartition.h); each rank reads its slab and a margin from the shared file, finds where
+// near its slab's start the mesh can be cut (RegionColumns.h), meshes the stretch from there to
+// where the next rank cuts, exchanges the global indices of the points its triangles share with
+// its neighbours, and writes its records into one PLY file with MPI-IO at offsets from an
+// exclusive scan of the ranks' record bytes. The file is byte for byte the one
+// `vdb_bcc -read F.vdb -mesh ... -write OUT.ply` writes. An error on any rank ends every rank
+// with the same one-line message and a non-zero exit, and leaves nothing under the target name.
+//
+//     mpirun -np 4 vdb_bcc_mpi [-limit max_memory=8G] -read big.vdb [grid=NAME]
+//         -mesh [method=mmh iso=0 weld=on snap=0 normals=gradient boundary=active threads=0]
+//         -write out.ply [format=binary]
+#include "ToolArgs.h"
+#include "vdb_bcc_actions.h"
+
+#include <bccvdb/core/ErrorMessage.h>
+#include <bccvdb/core/Gradient.h>
+#include <bccvdb/core/Interrupt.h>
+#include <bccvdb/core/MemoryBudget.h>
+#include <bccvdb/extract/Region.h>
+#include <bccvdb/extract/RegionColumns.h>
+#include <bccvdb/io/AtomicFile.h>
+#include <bccvdb/io/PlyStreamWriter.h>
+#include <bccvdb/io/VdbSlabReader.h>
+#include <bccvdb/outofcore/SlabPartition.h>
+
+#include <openvdb/openvdb.h>
+
+#include <tbb/global_control.h>
+
+#include <mpi.h>
+
+#include <algorithm>
+#include <chrono>
+#include <cstdint>
+#include <cstdio>
+#include <iomanip>
+#include <iostream>
+#include <limits>
+#include <memory>
+#include <optional>
+#include <sstream>
+#include <thread>
+
+namespace {
+
+using namespace bccvdb;
+using namespace bccvdb::tool;
+
+/// A failure every rank agreed on (Ranks::collectively()): the first failing rank's message.
+struct AgreedFailure {
+    std::string message; ///< "error: ..." or a usage message, as vdb_bcc words it
+    int exitCode = 1;
+    int rank = 0;
+};
+
+/// MPI_COMM_WORLD, and the one way the ranks run a step that can fail: every rank runs it, and
+/// if it failed on any, every rank throws the same AgreedFailure, so that no rank waits for
+/// others in a collective call they never reach.
+struct Ranks {
+    int rank = 0, size = 1;
+    Ranks()
+    {
+        MPI_Comm_rank(MPI_COMM_WORLD, &rank);
+        MPI_Comm_size(MPI_COMM_WORLD, &size);
+    }
+
+    template <typename F> void collectively(F&& step) const
+    {
+        std::string message;
+        int code = 0;
+        try {
+            step();
+        } catch (const UsageError& e) {
+            message = e.what();
+            code = 2;
+        } catch (const InterruptedError&) {
+            message = "interrupted";
+            code = 130;
+        } catch (const openvdb::Exception& e) {
+            message = "error: " + errorMessage(e);
+            code = 1;
+        } catch (const std::bad_alloc&) {
+            message = "error: out of memory";
+            code = 1;
+        } catch (const std::exception& e) {
+            message = std::string("error: ") + e.what();
+            code = 1;
+        }
+        int mine = code != 0 ? rank : size, first = size;
+        MPI_Allreduce(&mine, &first, 1, MPI_INT, MPI_MIN, MPI_COMM_WORLD);
+        if (first == size) return;
+        int length = int(message.size());
+        MPI_Bcast(&code, 1, MPI_INT, first, MPI_COMM_WORLD);
+        MPI_Bcast(&length, 1, MPI_INT, first, MPI_COMM_WORLD);
+        message.resize(size_t(length));
+        MPI_Bcast(message.data(), length, MPI_CHAR, first, MPI_COMM_WORLD);
+        throw AgreedFailure{message, code, first};
+    }
+
+    /// @a bytes of rank @a root on every rank.
+    void broadcast(std::string& bytes, int root) const
+    {
+        std::uint64_t n = bytes.size();
+        MPI_Bcast(&n, 1, MPI_UINT64_T, root, MPI_COMM_WORLD);
+        bytes.resize(size_t(n));
+        MPI_Bcast(bytes.data(), int(n), MPI_CHAR, root, MPI_COMM_WORLD);
+    }
+    std::uint64_t exclusiveSum(std::uint64_t v) const
+    {
+        std::uint64_t below = 0;
+        MPI_Exscan(&v, &below, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+        return rank == 0 ? 0 : below;
+    }
+    std::uint64_t sum(std::uint64_t v) const
+    {
+        std::uint64_t s = 0;
+        MPI_Allreduce(&v, &s, 1, MPI_UINT64_T, MPI_SUM, MPI_COMM_WORLD);
+        return s;
+    }
+    double most(double v) const
+    {
+        double m = 0;
+        MPI_Allreduce(&v, &m, 1, MPI_DOUBLE, MPI_MAX, MPI_COMM_WORLD);
+        return m;
+    }
+    template <typename T> std::vector<T> gather(T v, MPI_Datatype type) const
+    {
+        std::vector<T> all(static_cast<size_t>(size));
+        MPI_Allgather(&v, 1, type, all.data(), 1, type, MPI_COMM_WORLD);
+        return all;
+    }
+};
+
+/// What the command line asks for.
+struct Job {
+    std::optional<Action> limit, mesh;
+    std::string input, grid, output;
+    bool binary = true;
+};
+
+/// The vdb_bcc actions this tool runs, with vdb_bcc's declarations, so that each option is
+/// checked as vdb_bcc checks it; the options that need a whole volume in one process, or another
+/// file type, are refused after parsing.
+Job parseJob(const std::vector<std::string>& args)
+{
+    std::vector<ActionSpec> specs;
+    for (const ActionSpec& s : actionSpecs()) {
+        if (s.name == "limit" || s.name == "read" || s.name == "mesh" || s.name == "write") specs.push_back(s);
+    }
+    const std::vector<Action> actions = parseArguments(args, specs);
+    const char* usage = "give -read FILE.vdb -mesh [options] -write FILE.ply, in that order (-limit first if at all)";
+    Job job;
+    size_t i = 0;
+    if (i < actions.size() && actions[i].name == "limit") job.limit = actions[i++];
+    if (actions.size() != i + 3 || actions[i].name != "read" || actions[i + 1].name != "mesh" ||
+        actions[i + 2].name != "write") {
+        throw UsageError(usage);
+    }
+    const Action &read = actions[i], &mesh = actions[i + 1], &write = actions[i + 2];
+    if (read.files.size() != 1 || lowerExtension(read.files[0]) != ".vdb") throw UsageError("-read takes one .vdb file here");
+    for (const auto& o : read.options) {
+        if (o.first != "grid" && o.first != "file") throw UsageError("-read " + o.first + "= is vdb_bcc's, not vdb_bcc_mpi's (only grid=)");
+    }
+    if (mesh.has("chunk")) throw UsageError("-mesh chunk=: vdb_bcc_mpi chooses the slabs itself (by the ranks' leaves)");
+    if (mesh.get("normals", "gradient") == "mesh") {
+        throw UsageError("-mesh normals=mesh needs the whole mesh in one process (use normals=gradient or none)");
+    }
+    if (mesh.get("method", "mmh") == "mc") throw UsageError("-mesh method=mc meshes Cartesian grids; vdb_bcc_mpi meshes BCC volumes");
+    if (write.files.size() != 1 || lowerExtension(write.files[0]) != ".ply") {
+        throw UsageError("-write takes one .ply file here (each rank writes its records at its own offset)");
+    }
+    for (const auto& o : write.options) {
+        if (o.first != "format" && o.first != "file") throw UsageError("-write " + o.first + "= is for volumes; a mesh takes format=");
+    }
+    job.input = read.files[0];
+    job.grid = read.get("grid");
+    job.mesh = mesh;
+    job.output = write.files[0];
+    job.binary = write.get("format", "binary") != "ascii";
+    return job;
+}
+
+/// Seconds since @a t0.
+double since(std::chrono::steady_clock::time_point t0)
+{
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
+}
+
+/// How far the cells of a slab read beyond it, and its blocks' scan (MeshVdbFile.cc's halo).
+constexpr int kReadHalo = 24;
+/// Planes after a rank's nominal start where it looks for a cut plane before giving up (then
+/// the rank before it meshes on to the next rank's cut).
+constexpr int kCutWindow = 64;
+/// How far beyond a plane the slabs reach to judge it (regionCutPlanes()).
+constexpr int kCutReach = 24;
+
+/// One rank's work: the slabs it extracts, the stretch it makes, and what it took.
+struct RankWork {
+    std::shared_ptr<const BccFloatGrid> read; ///< the samples of its last read
+    std::vector<RegionMesh> slabs;
+    MeshColumns stretch;
+    std::vector<openvdb::Vec3s> normals;
+    double readSeconds = 0, extractSeconds = 0, mergeSeconds = 0;
+};
+
+/// Region meshes of the slabs between consecutive @a cuts (anchor x), spanning @a domain in y
+/// and z, from samples read for x in [cuts.front() - halo, cuts.back() + halo].
+void extractSlabs(RankWork& w, const VdbSlabReader& file, const VdbSlabReader::Volume& v, const openvdb::CoordBBox& domain,
+    const std::vector<std::int64_t>& cuts, double iso, Method method, const ExtractionOptions& opt)
+{
+    w.slabs.clear();
+    w.read.reset();
+    if (cuts.size() < 2) return;
+    auto t0 = std::chrono::steady_clock::now();
+    w.read = std::make_shared<const BccFloatGrid>(file.readSlab(v, int(cuts.front()) - kReadHalo, int(cuts.back()) + kReadHalo));
+    w.readSeconds += since(t0);
+    t0 = std::chrono::steady_clock::now();
+    for (size_t i = 0; i + 1 < cuts.size(); ++i) {
+        openvdb::CoordBBox box = domain;
+        box.min().setX(int(cuts[i]));
+        box.max().setX(int(cuts[i + 1]) - 1);
+        w.slabs.push_back(extractRegion(*w.read, box, iso, method, opt));
+    }
+    w.extractSeconds += since(t0);
+}
+
+/// The slab cuts from @a x0 to @a x1 (clipped to the domain's anchors [d0, d1)): every block
+/// plane in the @a fine ranges, no other.
+std::vector<std::int64_t> slabCuts(std::int64_t x0, std::int64_t x1, std::int64_t d0, std::int64_t d1,
+    const std::vector<std::pair<std::int64_t, std::int64_t>>& fine)
+{
+    x0 = std::max(x0, d0);
+    x1 = std::min(x1, d1);
+    std::vector<std::int64_t> cuts;
+    if (x1 <= x0) return cuts;
+    cuts.push_back(x0);
+    for (const auto& [a, b] : fine) {
+        for (std::int64_t x = (a + 7) & ~std::int64_t(7); x <= b; x += 8) {
+            if (x > x0 && x < x1) cuts.push_back(x);
+        }
+    }
+    cuts.push_back(x1);
+    std::sort(cuts.begin(), cuts.end());
+    cuts.erase(std::unique(cuts.begin(), cuts.end()), cuts.end());
+    return cuts;
+}
+
+/// MPI-IO's write of @a bytes at @a offset, in pieces an int counts.
+void writeAt(MPI_File fh, std::uint64_t offset, const std::string& bytes, const std::string& path)
+{
+    const std::uint64_t piece = std::uint64_t(1) << 30;
+    for (std::uint64_t done = 0; done < bytes.size(); done += piece) {
+        const int n = int(std::min<std::uint64_t>(piece, bytes.size() - done));
+        MPI_Status status;
+        const int rc = MPI_File_write_at(fh, MPI_Offset(offset + done), bytes.data() + done, n, MPI_CHAR, &status);
+        int written = 0;
+        MPI_Get_count(&status, MPI_CHAR, &written);
+        if (rc != MPI_SUCCESS || written != n) {
+            char text[MPI_MAX_ERROR_STRING];
+            int len = 0;
+            MPI_Error_string(rc, text, &len);
+            OPENVDB_THROW(openvdb::IoError, "cannot write '" << path << "': "
+                                                             << (rc != MPI_SUCCESS ? std::string(text, size_t(len)) : "a short write"));
+        }
+    }
+}
+
+int run(const Ranks& ranks, const std::vector<std::string>& args)
+{
+    const auto t0 = std::chrono::steady_clock::now();
+    Job job;
+    ranks.collectively([&] { job = parseJob(args); });
+    ToolState state; // -limit's and -mesh's options, as vdb_bcc reads them
+    state.inputs = {job.input};
+    if (job.limit) {
+        ranks.collectively([&] {
+            // Each rank's own bound; rank 0 says it.
+            std::ostringstream quiet;
+            std::streambuf* out = ranks.rank == 0 ? nullptr : std::cout.rdbuf(quiet.rdbuf());
+            try {
+                runAction(*job.limit, state);
+            } catch (...) {
+                if (out) std::cout.rdbuf(out);
+                throw;
+            }
+            if (out) std::cout.rdbuf(out);
+        });
+    }
+
+    // Rank 0 checks the file, and will write the PLY under a temporary name beside the target
+    // (created now, so that a folder that cannot take it fails before any work).
+    std::unique_ptr<VdbSlabReader> file;
+    std::unique_ptr<AtomicFile> ply;
+    std::string checked;
+    ranks.collectively([&] {
+        if (ranks.rank != 0) return;
+        file = std::make_unique<VdbSlabReader>(job.input);
+        file->volume(job.grid); // a missing or ambiguous volume, refused here
+        checked = file->serialize();
+        ply = std::make_unique<AtomicFile>(job.output, std::vector<std::string>{job.input});
+    });
+    ranks.broadcast(checked, 0);
+    const double checkSeconds = since(t0);
+    Method method = Method::MMH;
+    double iso = 0;
+    ExtractionOptions opt;
+    const VdbSlabReader::Volume* v = nullptr;
+    openvdb::CoordBBox domain;
+    SlabPartition partition;
+    std::unique_ptr<tbb::global_control> threads;
+    ranks.collectively([&] {
+        if (ranks.rank != 0) file = std::make_unique<VdbSlabReader>(VdbSlabReader::deserialize(checked));
+        v = &file->volume(job.grid);
+        method = methodOption(*job.mesh, Method::MMH);
+        iso = meshIsovalue(*job.mesh, v->name, v->gridClass);
+        opt = meshExtractionOptions(*job.mesh, state);
+        opt.gradientNormals = false; // per point of the stretch, below
+        // The ranks on one machine share its cores.
+        int perNode = 1;
+        MPI_Comm node;
+        MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+        MPI_Comm_size(node, &perNode);
+        MPI_Comm_free(&node);
+        const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
+        if (opt.threads == 0) opt.threads = std::max(1, hw / std::max(1, perNode));
+        threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(opt.threads));
+        domain = regionDomain(v->bounds[0], v->bounds[1], method);
+        if (domain.empty()) OPENVDB_THROW(openvdb::ValueError, "'" << v->name << "' is empty");
+        partition = partitionSlabs(*v, domain, ranks.size);
+    });
+    const bool normals = meshExtractionOptions(*job.mesh, state).gradientNormals;
+    const std::vector<std::int64_t>& nominal = partition.begins;
+    const std::int64_t d0 = std::int64_t(domain.min().x()) & ~std::int64_t(7), d1 = std::int64_t(domain.max().x()) + 1;
+    const std::int64_t X0 = nominal[size_t(ranks.rank)], X1 = nominal[size_t(ranks.rank) + 1];
+    const std::int64_t kNone = std::numeric_limits<std::int64_t>::max();
+
+    // 1. Each rank reads its slab with margins and finds the first cut plane at or after its
+    //    nominal start (within kCutWindow); the slabs near both ends are a block wide, so that
+    //    the stretch can start and end at any plane there.
+    RankWork w;
+    std::int64_t myCut = kNone;
+    float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
+    ranks.collectively([&] {
+        if (X1 <= X0) return; // no leaves here: nothing to look for
+        const std::vector<std::int64_t> cuts = slabCuts(X0 - kCutReach, std::max(X0 + kCutWindow + kCutReach, X1 + kCutWindow + 8),
+            d0, d1, {{X0 - kCutReach, X0 + kCutWindow + kCutReach}, {X1, X1 + kCutWindow + 8}});
+        extractSlabs(w, *file, *v, domain, cuts, iso, method, opt);
+        if (ranks.rank == 0 || w.slabs.empty()) return;
+        // The planes the slabs can judge: 24 indices inside them, and before the next rank's start.
+        // (>> 3: block indices round down, negative ones too.)
+        const std::int64_t first = std::max(X0, std::int64_t(w.slabs.front().region.min().x()) + kCutReach) >> 3;
+        const std::int64_t last = std::min({(X0 + kCutWindow) >> 3, (X1 >> 3) - 1,
+            (std::int64_t(w.slabs.back().region.max().x()) + 1 - kCutReach) >> 3});
+        const std::vector<std::int64_t> planes = regionCutPlanes(w.slabs, first, last);
+        if (!planes.empty()) myCut = planes.front();
+    });
+    std::vector<std::int64_t> cut = ranks.gather(myCut, MPI_INT64_T);
+    cut.push_back(nominal.back() >> 3);
+    cut[0] = nominal.front() >> 3;
+    for (int r = ranks.size - 1; r >= 1; --r) {
+        if (cut[size_t(r)] == kNone) cut[size_t(r)] = cut[size_t(r) + 1]; // the rank before meshes on
+    }
+    const std::int64_t b = cut[size_t(ranks.rank)], e = cut[size_t(ranks.rank) + 1];
+
+    // 2. The stretch [b, e): from the slabs read, when they hold it with a block on each side
+    //    and are cut at both ends; else (a rank after this one found no cut plane) from a new read.
+    ranks.collectively([&] {
+        if (e <= b) {
+            w.slabs.clear();
+            w.read.reset();
+            return;
+        }
+        auto holds = [&] {
+            if (w.slabs.empty()) return false;
+            const std::int64_t lo8 = std::max(b * 8 - 8, d0), hi8 = std::min(e * 8 + 8, d1);
+            if (w.slabs.front().region.min().x() > lo8 || w.slabs.back().region.max().x() + 1 < hi8) return false;
+            for (const RegionMesh& s : w.slabs) {
+                const std::int64_t s0 = s.region.min().x(), s1 = std::int64_t(s.region.max().x()) + 1;
+                if ((s0 < b * 8 && s1 > b * 8) || (s0 < e * 8 && s1 > e * 8)) return false;
+            }
+            return true;
+        };
+        if (!holds()) {
+            extractSlabs(w, *file, *v, domain, slabCuts(b * 8 - 8, e * 8 + 8, d0, d1, {{b * 8, b * 8}, {e * 8, e * 8}}), iso,
+                method, opt);
+        }
+        const auto tm = std::chrono::steady_clock::now();
+        w.stretch = meshColumns(w.slabs, b, e, opt.threads);
+        w.slabs.clear();
+        w.mergeSeconds += since(tm);
+        if (normals) {
+            PolygonMesh points;
+            points.points = w.stretch.points;
+            w.normals = gradientNormals(*w.read, points);
+        }
+        if (w.read->activeSampleCount() > 0) std::tie(lo, hi) = w.read->valueRange();
+        w.read.reset();
+    });
+    const MeshColumns& s = w.stretch;
+
+    // 3. Global indices: this rank's points follow those of the ranks before; a corner of
+    //    another rank's stretch is asked of it (Alltoallv of keys, and back of indices).
+    const auto tx = std::chrono::steady_clock::now();
+    const std::uint64_t firstPoint = ranks.exclusiveSum(s.points.size());
+    const std::uint64_t points = ranks.sum(s.points.size()), triangles = ranks.sum(s.triangles.size());
+    // Almost always a mistyped isovalue: said as vdb_bcc -mesh says it, before anything is written.
+    float valueLo = 0, valueHi = 0;
+    MPI_Allreduce(&lo, &valueLo, 1, MPI_FLOAT, MPI_MIN, MPI_COMM_WORLD);
+    MPI_Allreduce(&hi, &valueHi, 1, MPI_FLOAT, MPI_MAX, MPI_COMM_WORLD);
+    ranks.collectively([&] {
+        if (triangles == 0 && valueLo <= valueHi && (iso <= valueLo || iso > valueHi)) {
+            std::ostringstream os;
+            os << "-mesh: isovalue " << iso << " lies outside the values [" << valueLo << ", " << valueHi << "] of '"
+               << v->name << "': there is no surface";
+            throw openvdb::ValueError(os.str());
+        }
+    });
+    std::vector<std::vector<std::uint64_t>> asked(size_t(ranks.size));
+    std::vector<openvdb::Vec3I> tris(s.triangles.size());
+    std::uint64_t exchanged = 0;
+    ranks.collectively([&] {
+        for (const auto& t : s.triangles) {
+            for (std::uint64_t key : t) {
+                const int owner = stretchOfPointKey(cut, key);
+                if (owner != ranks.rank) {
+                    if (owner < 0) throw std::logic_error("a corner outside every rank's stretch");
+                    asked[size_t(owner)].push_back(key);
+                }
+            }
+        }
+        for (auto& a : asked) {
+            std::sort(a.begin(), a.end());
+            a.erase(std::unique(a.begin(), a.end()), a.end());
+        }
+    });
+    std::vector<int> sendCounts(size_t(ranks.size)), recvCounts(size_t(ranks.size)), sendAt(size_t(ranks.size)),
+        recvAt(size_t(ranks.size));
+    std::vector<std::uint64_t> sendKeys;
+    for (int r = 0; r < ranks.size; ++r) {
+        sendAt[size_t(r)] = int(sendKeys.size());
+        sendCounts[size_t(r)] = int(asked[size_t(r)].size());
+        sendKeys.insert(sendKeys.end(), asked[size_t(r)].begin(), asked[size_t(r)].end());
+    }
+    MPI_Alltoall(sendCounts.data(), 1, MPI_INT, recvCounts.data(), 1, MPI_INT, MPI_COMM_WORLD);
+    int received = 0;
+    for (int r = 0; r < ranks.size; ++r) {
+        recvAt[size_t(r)] = received;
+        received += recvCounts[size_t(r)];
+    }
+    std::vector<std::uint64_t> recvKeys(static_cast<size_t>(received)), answers(static_cast<size_t>(received)), replies(sendKeys.size());
+    MPI_Alltoallv(sendKeys.data(), sendCounts.data(), sendAt.data(), MPI_UINT64_T, recvKeys.data(), recvCounts.data(),
+        recvAt.data(), MPI_UINT64_T, MPI_COMM_WORLD);
+    const std::uint64_t kMissing = std::numeric_limits<std::uint64_t>::max();
+    for (size_t i = 0; i < recvKeys.size(); ++i) {
+        auto it = std::lower_bound(s.pointKeys.begin(), s.pointKeys.end(), recvKeys[i]);
+        answers[i] = it != s.pointKeys.end() && *it == recvKeys[i] ? firstPoint + std::uint64_t(it - s.pointKeys.begin()) : kMissing;
+    }
+    MPI_Alltoallv(answers.data(), recvCounts.data(), recvAt.data(), MPI_UINT64_T, replies.data(), sendCounts.data(),
+        sendAt.data(), MPI_UINT64_T, MPI_COMM_WORLD);
+    exchanged = (sendKeys.size() + recvKeys.size()) * 2 * sizeof(std::uint64_t);
+    ranks.collectively([&] {
+        if (points > std::uint64_t(std::numeric_limits<std::int32_t>::max())) {
+            plyHeaderBytes(job.output, points, triangles, normals, job.binary); // refuses, naming the file
+        }
+        auto indexOf = [&](std::uint64_t key) -> std::uint64_t {
+            const int owner = stretchOfPointKey(cut, key);
+            if (owner == ranks.rank) {
+                auto it = std::lower_bound(s.pointKeys.begin(), s.pointKeys.end(), key);
+                if (it == s.pointKeys.end() || *it != key) throw std::logic_error("a corner of this rank's stretch is not among its points");
+                return firstPoint + std::uint64_t(it - s.pointKeys.begin());
+            }
+            const std::vector<std::uint64_t>& a = asked[size_t(owner)];
+            const size_t k = size_t(std::lower_bound(a.begin(), a.end(), key) - a.begin());
+            const std::uint64_t i = replies[size_t(sendAt[size_t(owner)]) + k];
+            if (i == kMissing) throw std::logic_error("a corner's point is missing from its owner's stretch");
+            return i;
+        };
+        for (size_t t = 0; t < s.triangles.size(); ++t) {
+            for (int k = 0; k < 3; ++k) tris[t][k] = openvdb::Index32(indexOf(s.triangles[t][size_t(k)]));
+        }
+    });
+    const double exchangeSeconds = since(tx);
+
+    // 4. One PLY file: rank 0's header, then every rank's vertex records, then every rank's face
+    //    records, each at the offset the ranks before it leave.
+    const auto tw = std::chrono::steady_clock::now();
+    std::string vertexBytes, faceBytes, header;
+    ranks.collectively([&] {
+        header = plyHeaderBytes(job.output, points, triangles, normals, job.binary);
+        appendPlyVertexBytes(vertexBytes, s.points, w.normals, job.binary);
+        appendPlyTriangleBytes(faceBytes, tris, job.binary);
+    });
+    const std::uint64_t vertexAt = ranks.exclusiveSum(vertexBytes.size()), vertexTotal = ranks.sum(vertexBytes.size());
+    const std::uint64_t faceAt = ranks.exclusiveSum(faceBytes.size());
+    std::string temp = ranks.rank == 0 ? ply->tempPath() : std::string();
+    ranks.broadcast(temp, 0);
+    // MPI_File_open is collective, and fails on every rank or none.
+    MPI_File fh = MPI_FILE_NULL;
+    const int openRc = MPI_File_open(MPI_COMM_WORLD, temp.c_str(), MPI_MODE_WRONLY, MPI_INFO_NULL, &fh);
+    ranks.collectively([&] {
+        if (openRc != MPI_SUCCESS) OPENVDB_THROW(openvdb::IoError, "cannot write '" << job.output << "': MPI-IO cannot open its temporary file");
+    });
+    try {
+        ranks.collectively([&] {
+            if (ranks.rank == 0) writeAt(fh, 0, header, job.output);
+            writeAt(fh, header.size() + vertexAt, vertexBytes, job.output);
+            writeAt(fh, header.size() + vertexTotal + faceAt, faceBytes, job.output);
+            if (MPI_File_sync(fh) != MPI_SUCCESS) OPENVDB_THROW(openvdb::IoError, "cannot write '" << job.output << "': MPI-IO's sync failed");
+        });
+    } catch (const AgreedFailure&) {
+        MPI_File_close(&fh);
+        throw;
+    }
+    MPI_File_close(&fh);
+    ranks.collectively([&] {
+        if (ranks.rank == 0) ply->commit();
+    });
+    const double writeSeconds = since(tw);
+
+    // What it made, as vdb_bcc says it, and how the ranks shared the work.
+    ExtractionStats st;
+    st.points = points;
+    st.triangles = triangles;
+    st.cellsVisited = ranks.sum(s.stats.cellsVisited);
+    st.cellsIntersected = ranks.sum(s.stats.cellsIntersected);
+    st.weldedPoints = ranks.sum(s.stats.weldedPoints);
+    st.weldedTriangles = ranks.sum(s.stats.weldedTriangles);
+    st.pointsKeptApart = ranks.sum(s.stats.pointsKeptApart);
+    const std::vector<double> work = ranks.gather(double(s.stats.cellsIntersected), MPI_DOUBLE);
+    const std::vector<double> sent = ranks.gather(double(exchanged), MPI_DOUBLE);
+    const double readMost = ranks.most(w.readSeconds), extractMost = ranks.most(w.extractSeconds),
+                 mergeMost = ranks.most(w.mergeSeconds), exchangeMost = ranks.most(exchangeSeconds),
+                 writeMost = ranks.most(writeSeconds);
+    std::ostringstream isoText;
+    isoText << iso;
+    const std::string meshName = v->name + " " + methodName(method) + " iso=" + isoText.str();
+    if (ranks.rank == 0) {
+        printMeshStats(meshName, st, opt.snap, since(t0));
+        double mean = 0, most = 0, bytesMost = 0;
+        for (double x : work) {
+            mean += x / double(work.size());
+            most = std::max(most, x);
+        }
+        for (double x : sent) bytesMost = std::max(bytesMost, x);
+        std::cout << "  mpi: " << ranks.size << " ranks, " << opt.threads << " thread(s) each; slabs cut at x =";
+        for (size_t r = 1; r + 1 < cut.size(); ++r) std::cout << " " << cut[r] * 8;
+        std::cout << std::fixed << std::setprecision(3) << "; balance (most/mean) leaves " << partition.imbalance()
+                  << ", intersected cells " << (mean > 0 ? most / mean : 0.0) << "; seam bytes exchanged per rank at most "
+                  << formatBytes(std::uint64_t(bytesMost)) << "\n  seconds (slowest rank): checking " << checkSeconds
+                  << ", reading " << readMost << ", extracting " << extractMost << ", merging " << mergeMost
+                  << ", exchanging " << exchangeMost << ", writing " << writeMost << "\n";
+        std::cout.unsetf(std::ios::fixed);
+        std::cout << "wrote " << job.output << ": " << points << " points, " << triangles << " triangles"
+                  << (normals ? ", normals" : "") << "\n";
+    }
+    return 0;
+}
+
+} // namespace
+
+int main(int argc, char** argv)
+{
+    MPI_Init(&argc, &argv);
+    int code = 0;
+    {
+        const Ranks ranks;
+        openvdb::initialize();
+        // A kill during the write leaves the old file and no temporary (rank 0 holds it).
+        bccvdb::removeTemporariesOnInterrupt();
+        try {
+            code = run(ranks, std::vector<std::string>(argv + 1, argv + argc));
+        } catch (const AgreedFailure& f) {
+            if (ranks.rank == 0) {
+                std::string where;
+                if (ranks.size > 1) where = " (rank " + std::to_string(f.rank) + " of " + std::to_string(ranks.size) + ")";
+                std::fprintf(stderr, "vdb_bcc_mpi: %s%s\n", f.message.c_str(), where.c_str());
+            }
+            code = f.exitCode;
+        }
+    }
+    MPI_Finalize();
+    return code;
+}
