@@ -2,7 +2,7 @@
 // partition by leaves (SlabPartition.h), the two halves of the MPI tool's work that need no MPI
 // (issue 14, part 3). Stretches made on their own from only the slabs around them, put one
 // after the other with their corners resolved by key, are the whole extraction's mesh, weld and
-// snapping included; the partition's cuts are where a brute-force search puts them.
+// snapping included; the partition's largest part is the least a brute force finds.
 #include <bccvdb/core/Synthetic.h>
 #include <bccvdb/extract/Extract.h>
 #include <bccvdb/extract/Region.h>
@@ -16,6 +16,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <limits>
 #include <map>
 #include <random>
 
@@ -83,12 +84,22 @@ void expectStretchesAreTheWhole(const BccGrid<TreeT>& g, double iso, Method m, c
         stats.weldedTriangles += p.stats.weldedTriangles;
         stats.pointsKeptApart += p.stats.pointsKeptApart;
     }
-    size_t unresolved = 0;
+    size_t unresolved = 0, first = 0, localForeign = 0;
     for (const MeshColumns& p : parts) {
-        for (const auto& t : p.triangles) {
+        size_t f = 0;
+        for (const openvdb::Vec3I& t : p.triangles) {
             openvdb::Vec3I tri;
             for (int k = 0; k < 3; ++k) {
-                auto it = index.find(t[size_t(k)]);
+                if (t[k] != MeshColumns::kForeignCorner) {
+                    EXPECT_LT(t[k], p.points.size()) << what;
+                    tri[k] = openvdb::Index32(first + t[k]);
+                    continue;
+                }
+                ASSERT_LT(f, p.foreignKeys.size()) << what;
+                const std::uint64_t key = p.foreignKeys[f++];
+                // A foreign corner is another stretch's point.
+                localForeign += std::binary_search(p.pointKeys.begin(), p.pointKeys.end(), key) ? 1 : 0;
+                auto it = index.find(key);
                 if (it == index.end()) {
                     ++unresolved;
                     tri[k] = 0;
@@ -98,7 +109,10 @@ void expectStretchesAreTheWhole(const BccGrid<TreeT>& g, double iso, Method m, c
             }
             mesh.triangles.push_back(tri);
         }
+        EXPECT_EQ(f, p.foreignKeys.size()) << what;
+        first += p.points.size();
     }
+    EXPECT_EQ(localForeign, 0u) << what << ": a corner named by key that is the stretch's own";
     EXPECT_EQ(unresolved, 0u) << what << ": a corner no stretch holds";
     ASSERT_EQ(mesh.points.size(), whole.mesh.points.size()) << what;
     ASSERT_EQ(mesh.triangles.size(), whole.mesh.triangles.size()) << what;
@@ -211,7 +225,7 @@ TEST(RegionColumns, CuttingWhereTheWeldWorksIsRefused)
     EXPECT_THROW(meshColumns(gap, -1, 1), openvdb::ValueError);
 }
 
-TEST(SlabPartition, CutsWhereTheRunningSumOfLeavesIsNearestItsShare)
+TEST(SlabPartition, TheLargestSlabHoldsTheFewestLeavesAnyCutAllows)
 {
     // Four equal columns into two parts; one heavy column leaves a part empty.
     const SlabPartition even = partitionColumns({{0, 10}, {1, 10}, {2, 10}, {3, 10}}, 0, 4, 2);
@@ -231,10 +245,11 @@ TEST(SlabPartition, CutsWhereTheRunningSumOfLeavesIsNearestItsShare)
     EXPECT_THROW(partitionColumns({{0, 1}}, 0, 1, 0), openvdb::ValueError);
     EXPECT_THROW(partitionColumns({{0, 1}}, 1, 1, 2), openvdb::ValueError);
 
-    // Random columns against a brute-force search: the r-th cut is the column plane whose running
-    // sum is nearest r/parts of the total (the lower on a tie), never below the cut before.
+    // Random columns against a brute force: the largest part holds exactly the fewest leaves any
+    // cut into that many runs of columns allows (dynamic programming over every plane), the
+    // parts hold every leaf once, and the cuts do not go back.
     std::mt19937 rng(3);
-    for (int trial = 0; trial < 200; ++trial) {
+    for (int trial = 0; trial < 300; ++trial) {
         const int n = 1 + int(rng() % 40), parts = 1 + int(rng() % 12);
         std::vector<std::pair<int, std::uint64_t>> columns;
         for (int c = 0; c < n; ++c) {
@@ -242,37 +257,37 @@ TEST(SlabPartition, CutsWhereTheRunningSumOfLeavesIsNearestItsShare)
         }
         const SlabPartition p = partitionColumns(columns, -10, n - 10, parts);
         ASSERT_EQ(p.begins.size(), size_t(parts) + 1);
-        std::uint64_t total = 0;
-        for (const auto& c : columns) total += c.second;
+        ASSERT_EQ(p.leaves.size(), size_t(parts));
         auto below = [&](std::int64_t plane) {
             std::uint64_t s = 0;
             for (const auto& c : columns) s += c.first < plane ? c.second : 0;
             return s;
         };
-        std::int64_t previous = -10;
-        std::uint64_t sum = 0;
-        for (int r = 1; r < parts; ++r) {
-            const long double target = (long double)total * r / parts;
-            std::int64_t best = -10;
-            long double bestGap = 1e30L;
-            for (std::int64_t plane = -10; plane <= n - 10; ++plane) {
-                const long double gap = std::fabs((long double)below(plane) - target);
-                if (gap < bestGap) {
-                    bestGap = gap;
-                    best = plane;
+        const std::uint64_t total = below(n - 10);
+        // best[k][i]: the least largest part over cuts of the columns below plane i into k runs.
+        const std::uint64_t kInf = std::numeric_limits<std::uint64_t>::max();
+        std::vector<std::vector<std::uint64_t>> best(size_t(parts) + 1, std::vector<std::uint64_t>(size_t(n) + 1, kInf));
+        best[0][0] = 0;
+        for (int k = 1; k <= parts; ++k) {
+            for (int i = 0; i <= n; ++i) {
+                for (int j = 0; j <= i; ++j) {
+                    if (best[size_t(k) - 1][size_t(j)] == kInf) continue;
+                    const std::uint64_t part = below(i - 10) - below(j - 10);
+                    best[size_t(k)][size_t(i)] = std::min(best[size_t(k)][size_t(i)], std::max(best[size_t(k) - 1][size_t(j)], part));
                 }
             }
-            // Planes between columns with no leaves share a sum: any of them is as near; the
-            // partition takes the first, as the brute force does.
-            best = std::max(best, previous);
-            if (total == 0) best = -10;
-            EXPECT_EQ(p.begins[size_t(r)], best * 8) << "trial " << trial << " cut " << r;
-            previous = p.begins[size_t(r)] / 8;
         }
-        for (std::uint64_t l : p.leaves) sum += l;
-        EXPECT_EQ(sum, total);
+        std::uint64_t most = 0, sum = 0;
         for (int r = 0; r < parts; ++r) {
+            EXPECT_LE(p.begins[size_t(r)], p.begins[size_t(r) + 1]) << "trial " << trial;
+            EXPECT_EQ(p.begins[size_t(r)] % 8, 0);
             EXPECT_EQ(p.leaves[size_t(r)], below(p.begins[size_t(r) + 1] / 8) - below(p.begins[size_t(r)] / 8));
+            most = std::max(most, p.leaves[size_t(r)]);
+            sum += p.leaves[size_t(r)];
         }
+        EXPECT_EQ(p.begins.front(), -80);
+        EXPECT_EQ(p.begins.back(), (n - 10) * 8);
+        EXPECT_EQ(sum, total) << "trial " << trial;
+        EXPECT_EQ(most, best[size_t(parts)][size_t(n)]) << "trial " << trial << ": not the least largest part";
     }
 }

@@ -197,27 +197,38 @@ constexpr int kCutWindow = 64;
 /// How far beyond a plane the slabs reach to judge it (regionCutPlanes()).
 constexpr int kCutReach = 24;
 
-/// One rank's work: the slabs it extracts, the stretch it makes, and what it took.
+/// One rank's work: the samples it read, the slabs it extracts, the stretch it makes, and what
+/// it took.
 struct RankWork {
     std::shared_ptr<const BccFloatGrid> read; ///< the samples of its last read
-    std::vector<RegionMesh> slabs;
+    std::int64_t readFrom = 0, readTo = -1;   ///< the anchors whose slabs that read can mesh
+    std::vector<RegionMesh> slabs;            ///< consecutive along x
     MeshColumns stretch;
     std::vector<openvdb::Vec3s> normals;
     double readSeconds = 0, extractSeconds = 0, mergeSeconds = 0;
 };
 
-/// Region meshes of the slabs between consecutive @a cuts (anchor x), spanning @a domain in y
-/// and z, from samples read for x in [cuts.front() - halo, cuts.back() + halo].
-void extractSlabs(RankWork& w, const VdbSlabReader& file, const VdbSlabReader::Volume& v, const openvdb::CoordBBox& domain,
-    const std::vector<std::int64_t>& cuts, double iso, Method method, const ExtractionOptions& opt)
+/// Read the samples that slabs of anchors [@a x0, @a x1) need (their cells and blocks' scan
+/// reach kReadHalo beyond), dropping the slabs and samples held.
+void readFor(RankWork& w, const VdbSlabReader& file, const VdbSlabReader::Volume& v, std::int64_t x0, std::int64_t x1)
 {
     w.slabs.clear();
     w.read.reset();
-    if (cuts.size() < 2) return;
-    auto t0 = std::chrono::steady_clock::now();
-    w.read = std::make_shared<const BccFloatGrid>(file.readSlab(v, int(cuts.front()) - kReadHalo, int(cuts.back()) + kReadHalo));
+    const auto t0 = std::chrono::steady_clock::now();
+    w.read = std::make_shared<const BccFloatGrid>(file.readSlab(v, int(x0) - kReadHalo, int(x1) + kReadHalo));
+    w.readFrom = x0;
+    w.readTo = x1;
     w.readSeconds += since(t0);
-    t0 = std::chrono::steady_clock::now();
+}
+
+/// Append the region meshes of the slabs between consecutive @a cuts (anchor x), spanning
+/// @a domain in y and z, from the samples read (which must hold them).
+void extractSlabs(RankWork& w, const openvdb::CoordBBox& domain, const std::vector<std::int64_t>& cuts, double iso,
+    Method method, const ExtractionOptions& opt)
+{
+    if (cuts.size() < 2) return;
+    if (!w.read || cuts.front() < w.readFrom || cuts.back() > w.readTo) throw std::logic_error("slabs beyond the read");
+    const auto t0 = std::chrono::steady_clock::now();
     for (size_t i = 0; i + 1 < cuts.size(); ++i) {
         openvdb::CoordBBox box = domain;
         box.min().setX(int(cuts[i]));
@@ -311,6 +322,12 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     openvdb::CoordBBox domain;
     SlabPartition partition;
     std::unique_ptr<tbb::global_control> threads;
+    // The ranks on one machine share its cores (a collective call: outside the step below).
+    int perNode = 1;
+    MPI_Comm node;
+    MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
+    MPI_Comm_size(node, &perNode);
+    MPI_Comm_free(&node);
     ranks.collectively([&] {
         if (ranks.rank != 0) file = std::make_unique<VdbSlabReader>(VdbSlabReader::deserialize(checked));
         v = &file->volume(job.grid);
@@ -318,12 +335,6 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
         iso = meshIsovalue(*job.mesh, v->name, v->gridClass);
         opt = meshExtractionOptions(*job.mesh, state);
         opt.gradientNormals = false; // per point of the stretch, below
-        // The ranks on one machine share its cores.
-        int perNode = 1;
-        MPI_Comm node;
-        MPI_Comm_split_type(MPI_COMM_WORLD, MPI_COMM_TYPE_SHARED, 0, MPI_INFO_NULL, &node);
-        MPI_Comm_size(node, &perNode);
-        MPI_Comm_free(&node);
         const int hw = int(std::max(1u, std::thread::hardware_concurrency()));
         if (opt.threads == 0) opt.threads = std::max(1, hw / std::max(1, perNode));
         threads = std::make_unique<tbb::global_control>(tbb::global_control::max_allowed_parallelism, size_t(opt.threads));
@@ -338,19 +349,19 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     const std::int64_t kNone = std::numeric_limits<std::int64_t>::max();
 
     // 1. Each rank reads its slab with margins and finds the first cut plane at or after its
-    //    nominal start (within kCutWindow); the slabs near both ends are a block wide, so that
-    //    the stretch can start and end at any plane there.
+    //    nominal start (within kCutWindow). The slabs near the start are a block wide, so that
+    //    the stretch can start at any plane there; the rest of its slab is one. The read reaches
+    //    far enough on for the slabs up to where the next rank is likely to cut.
     RankWork w;
     std::int64_t myCut = kNone;
     float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
     ranks.collectively([&] {
         if (X1 <= X0) return; // no leaves here: nothing to look for
-        const std::vector<std::int64_t> cuts = slabCuts(X0 - kCutReach, std::max(X0 + kCutWindow + kCutReach, X1 + kCutWindow + 8),
-            d0, d1, {{X0 - kCutReach, X0 + kCutWindow + kCutReach}, {X1, X1 + kCutWindow + 8}});
-        extractSlabs(w, *file, *v, domain, cuts, iso, method, opt);
+        readFor(w, *file, *v, std::max(X0 - kCutReach, d0), std::min(X1 + kCutWindow + 8, d1));
+        extractSlabs(w, domain, slabCuts(X0 - kCutReach, X1, d0, d1, {{X0 - 8, X0 + kCutWindow + 8}}), iso, method, opt);
         if (ranks.rank == 0 || w.slabs.empty()) return;
-        // The planes the slabs can judge: 24 indices inside them, and before the next rank's start.
-        // (>> 3: block indices round down, negative ones too.)
+        // The planes the slabs can judge: 24 indices inside them, and before the next rank's
+        // start. (>> 3: block indices round down, negative ones too.)
         const std::int64_t first = std::max(X0, std::int64_t(w.slabs.front().region.min().x()) + kCutReach) >> 3;
         const std::int64_t last = std::min({(X0 + kCutWindow) >> 3, (X1 >> 3) - 1,
             (std::int64_t(w.slabs.back().region.max().x()) + 1 - kCutReach) >> 3});
@@ -365,30 +376,34 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     }
     const std::int64_t b = cut[size_t(ranks.rank)], e = cut[size_t(ranks.rank) + 1];
 
-    // 2. The stretch [b, e): from the slabs read, when they hold it with a block on each side
-    //    and are cut at both ends; else (a rank after this one found no cut plane) from a new read.
+    // 2. The stretch [b, e): the slabs from one block before b to one block past e, cut at b
+    //    and e. Those of the nominal slab serve, with the slabs past it up to e (from the same
+    //    read where it reaches; a rank after this one that found no cut plane moves e further).
     ranks.collectively([&] {
         if (e <= b) {
             w.slabs.clear();
             w.read.reset();
             return;
         }
-        auto holds = [&] {
-            if (w.slabs.empty()) return false;
-            const std::int64_t lo8 = std::max(b * 8 - 8, d0), hi8 = std::min(e * 8 + 8, d1);
-            if (w.slabs.front().region.min().x() > lo8 || w.slabs.back().region.max().x() + 1 < hi8) return false;
+        const std::int64_t from = std::max(b * 8 - 8, d0), to = std::min(e * 8 + 8, d1);
+        auto cutAt = [&](std::int64_t x) {
             for (const RegionMesh& s : w.slabs) {
-                const std::int64_t s0 = s.region.min().x(), s1 = std::int64_t(s.region.max().x()) + 1;
-                if ((s0 < b * 8 && s1 > b * 8) || (s0 < e * 8 && s1 > e * 8)) return false;
+                if (s.region.min().x() < x && std::int64_t(s.region.max().x()) + 1 > x) return false;
             }
             return true;
         };
-        if (!holds()) {
-            extractSlabs(w, *file, *v, domain, slabCuts(b * 8 - 8, e * 8 + 8, d0, d1, {{b * 8, b * 8}, {e * 8, e * 8}}), iso,
-                method, opt);
+        const bool starts = !w.slabs.empty() && w.slabs.front().region.min().x() <= from && cutAt(b * 8);
+        const std::int64_t reached = w.slabs.empty() ? from : std::int64_t(w.slabs.back().region.max().x()) + 1;
+        if (starts && reached >= e * 8 && cutAt(e * 8) && reached >= to) {
+            // Nothing to add.
+        } else if (starts && reached <= e * 8 && to <= w.readTo) {
+            extractSlabs(w, domain, slabCuts(reached, to, d0, d1, {{e * 8, e * 8}}), iso, method, opt);
+        } else {
+            readFor(w, *file, *v, from, to);
+            extractSlabs(w, domain, slabCuts(from, to, d0, d1, {{b * 8, b * 8}, {e * 8, e * 8}}), iso, method, opt);
         }
         const auto tm = std::chrono::steady_clock::now();
-        w.stretch = meshColumns(w.slabs, b, e, opt.threads);
+        w.stretch = meshColumns(std::move(w.slabs), b, e, opt.threads);
         w.slabs.clear();
         w.mergeSeconds += since(tm);
         if (normals) {
@@ -399,7 +414,7 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
         if (w.read->activeSampleCount() > 0) std::tie(lo, hi) = w.read->valueRange();
         w.read.reset();
     });
-    const MeshColumns& s = w.stretch;
+    MeshColumns& s = w.stretch;
 
     // 3. Global indices: this rank's points follow those of the ranks before; a corner of
     //    another rank's stretch is asked of it (Alltoallv of keys, and back of indices).
@@ -419,17 +434,12 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
         }
     });
     std::vector<std::vector<std::uint64_t>> asked(size_t(ranks.size));
-    std::vector<openvdb::Vec3I> tris(s.triangles.size());
     std::uint64_t exchanged = 0;
     ranks.collectively([&] {
-        for (const auto& t : s.triangles) {
-            for (std::uint64_t key : t) {
-                const int owner = stretchOfPointKey(cut, key);
-                if (owner != ranks.rank) {
-                    if (owner < 0) throw std::logic_error("a corner outside every rank's stretch");
-                    asked[size_t(owner)].push_back(key);
-                }
-            }
+        for (std::uint64_t key : s.foreignKeys) {
+            const int owner = stretchOfPointKey(cut, key);
+            if (owner < 0 || owner == ranks.rank) throw std::logic_error("a foreign corner outside the other ranks' stretches");
+            asked[size_t(owner)].push_back(key);
         }
         for (auto& a : asked) {
             std::sort(a.begin(), a.end());
@@ -465,24 +475,26 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
         if (points > std::uint64_t(std::numeric_limits<std::int32_t>::max())) {
             plyHeaderBytes(job.output, points, triangles, normals, job.binary); // refuses, naming the file
         }
-        auto indexOf = [&](std::uint64_t key) -> std::uint64_t {
+        auto foreignIndex = [&](std::uint64_t key) -> std::uint64_t {
             const int owner = stretchOfPointKey(cut, key);
-            if (owner == ranks.rank) {
-                auto it = std::lower_bound(s.pointKeys.begin(), s.pointKeys.end(), key);
-                if (it == s.pointKeys.end() || *it != key) throw std::logic_error("a corner of this rank's stretch is not among its points");
-                return firstPoint + std::uint64_t(it - s.pointKeys.begin());
-            }
             const std::vector<std::uint64_t>& a = asked[size_t(owner)];
             const size_t k = size_t(std::lower_bound(a.begin(), a.end(), key) - a.begin());
             const std::uint64_t i = replies[size_t(sendAt[size_t(owner)]) + k];
             if (i == kMissing) throw std::logic_error("a corner's point is missing from its owner's stretch");
             return i;
         };
-        for (size_t t = 0; t < s.triangles.size(); ++t) {
-            for (int k = 0; k < 3; ++k) tris[t][k] = openvdb::Index32(indexOf(s.triangles[t][size_t(k)]));
+        // The corners as the whole file's indices, in place.
+        size_t f = 0;
+        for (openvdb::Vec3I& tri : s.triangles) {
+            for (int k = 0; k < 3; ++k) {
+                const openvdb::Index32 c = tri[k];
+                tri[k] = openvdb::Index32(c != MeshColumns::kForeignCorner ? firstPoint + c : foreignIndex(s.foreignKeys[f++]));
+            }
         }
     });
     const double exchangeSeconds = since(tx);
+
+    const double meshSeconds = since(t0); // up to the mesh in each rank's memory, as vdb_bcc -mesh times it
 
     // 4. One PLY file: rank 0's header, then every rank's vertex records, then every rank's face
     //    records, each at the offset the ranks before it leave.
@@ -490,8 +502,15 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     std::string vertexBytes, faceBytes, header;
     ranks.collectively([&] {
         header = plyHeaderBytes(job.output, points, triangles, normals, job.binary);
+        // Each part freed once encoded (binary records have fixed sizes: reserved exactly).
+        if (job.binary) vertexBytes.reserve(s.points.size() * (normals ? 24 : 12));
         appendPlyVertexBytes(vertexBytes, s.points, w.normals, job.binary);
-        appendPlyTriangleBytes(faceBytes, tris, job.binary);
+        std::vector<openvdb::Vec3s>().swap(s.points);
+        std::vector<openvdb::Vec3s>().swap(w.normals);
+        std::vector<std::uint64_t>().swap(s.pointKeys);
+        if (job.binary) faceBytes.reserve(s.triangles.size() * 13);
+        appendPlyTriangleBytes(faceBytes, s.triangles, job.binary);
+        std::vector<openvdb::Vec3I>().swap(s.triangles);
     });
     const std::uint64_t vertexAt = ranks.exclusiveSum(vertexBytes.size()), vertexTotal = ranks.sum(vertexBytes.size());
     const std::uint64_t faceAt = ranks.exclusiveSum(faceBytes.size());
@@ -538,7 +557,7 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     isoText << iso;
     const std::string meshName = v->name + " " + methodName(method) + " iso=" + isoText.str();
     if (ranks.rank == 0) {
-        printMeshStats(meshName, st, opt.snap, since(t0));
+        printMeshStats(meshName, st, opt.snap, meshSeconds);
         double mean = 0, most = 0, bytesMost = 0;
         for (double x : work) {
             mean += x / double(work.size());

@@ -261,14 +261,30 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
             " points, " + std::to_string(allTriangles) + " triangles)");
 
     // Every part's elements by their keys (its point keys or its triangles' anchors), sorted.
+    // Each part's entries are a sorted run. Parts that follow each other in key order (slabs
+    // along x, as the stream and the MPI tool merge them) overlap only near their seams, so each
+    // run is merged into the sorted prefix from where it starts to overlap: linear, where a sort
+    // of a rank's 35 million entries took most of its merge. Parts that interleave (boxes
+    // across y or z) make the overlaps long; past a quarter of the entries moved, one sort of all.
     auto sortedEntries = [&](std::vector<std::uint64_t> RegionMesh::*keysOf, std::uint64_t total) {
         std::vector<PartEntry> out;
         out.reserve(size_t(total));
+        bool merging = true;
+        size_t moved = 0;
         for (size_t i = 0; i < parts.size(); ++i) {
             const std::vector<std::uint64_t>& keys = parts[i].*keysOf;
+            const size_t runStart = out.size();
             for (size_t k = 0; k < keys.size(); ++k) out.push_back({keys[k], std::uint32_t(i), std::uint32_t(k)});
+            if (!merging || runStart == 0 || runStart == out.size() || !(out[runStart] < out[runStart - 1])) continue;
+            const auto from = std::upper_bound(out.begin(), out.begin() + std::ptrdiff_t(runStart), out[runStart]);
+            moved += size_t(out.begin() + std::ptrdiff_t(runStart) - from);
+            if (moved > size_t(total) / 4) {
+                merging = false;
+            } else {
+                std::inplace_merge(from, out.begin() + std::ptrdiff_t(runStart), out.end());
+            }
         }
-        tbb::parallel_sort(out.begin(), out.end());
+        if (!merging) tbb::parallel_sort(out.begin(), out.end());
         return out;
     };
 

@@ -101,7 +101,7 @@ int stretchOfPointKey(const std::vector<std::int64_t>& planes, std::uint64_t key
     return int(it - planes.begin()) - 1;
 }
 
-MeshColumns meshColumns(const std::vector<RegionMesh>& slabs, std::int64_t b, std::int64_t e, int threads)
+MeshColumns meshColumns(std::vector<RegionMesh> slabs, std::int64_t b, std::int64_t e, int threads)
 {
     if (b > e) OPENVDB_THROW(openvdb::ValueError, "a mesh's stretch must not end (block " << e << ") before it begins (" << b << ")");
     checkSlabs(slabs);
@@ -136,9 +136,10 @@ MeshColumns meshColumns(const std::vector<RegionMesh>& slabs, std::int64_t b, st
     const std::uint64_t a0 = anchorKeyFloor(b), a1 = anchorKeyFloor(e);
     std::vector<std::uint64_t> unweldedKeys;
     std::uint64_t unweldedTriangles = 0;
-    for (const RegionMesh& s : slabs) {
-        const openvdb::CoordBBox& r = s.region;
-        if (std::int64_t(r.min().x()) >= b * 8 && std::int64_t(r.max().x()) < e * 8) {
+    for (RegionMesh& s : slabs) {
+        const openvdb::CoordBBox r = s.region;
+        const bool inside = std::int64_t(r.min().x()) >= b * 8 && std::int64_t(r.max().x()) < e * 8;
+        if (inside) {
             out.stats.cellsVisited += s.stats.cellsVisited;
             out.stats.cellsIntersected += s.stats.cellsIntersected;
             out.stats.blocksVisited += s.stats.blocksVisited;
@@ -146,7 +147,15 @@ MeshColumns meshColumns(const std::vector<RegionMesh>& slabs, std::int64_t b, st
             out.stats.cellPasses += s.stats.cellPasses;
         }
         if (std::int64_t(r.max().x()) < (b - 1) * 8 || std::int64_t(r.min().x()) >= (e + 1) * 8) continue;
-        parts.push_back(trimRegionMesh(s, b - 1, e + 1));
+        // A slab inside the stretch goes to the merge whole: its points all lie within one
+        // index of it, and every triangle that uses one is in the merge too (no trimming could
+        // drop anything), so it is moved, not copied.
+        if (inside) {
+            parts.push_back(std::move(s));
+        } else {
+            parts.push_back(trimRegionMesh(s, b - 1, e + 1));
+        }
+        s = RegionMesh(); // what is left of the slab goes now
         const RegionMesh& p = parts.back();
         for (std::uint64_t k : p.pointKeys) {
             if (k >= p0 && k < p1) unweldedKeys.push_back(k);
@@ -173,13 +182,29 @@ MeshColumns meshColumns(const std::vector<RegionMesh>& slabs, std::int64_t b, st
     const size_t i1 = size_t(std::lower_bound(pk.begin(), pk.end(), p1) - pk.begin());
     const size_t t0 = size_t(std::lower_bound(ak.begin(), ak.end(), a0) - ak.begin());
     const size_t t1 = size_t(std::lower_bound(ak.begin(), ak.end(), a1) - ak.begin());
-    out.points.assign(merged.mesh.points.begin() + std::ptrdiff_t(i0), merged.mesh.points.begin() + std::ptrdiff_t(i1));
-    out.pointKeys.assign(pk.begin() + std::ptrdiff_t(i0), pk.begin() + std::ptrdiff_t(i1));
-    out.triangles.reserve(t1 - t0);
+    // The stretch's own, in place (the merged mesh is most of it: no copy beside it).
+    std::vector<openvdb::Vec3I>& tris = merged.mesh.triangles;
     for (size_t t = t0; t < t1; ++t) {
-        const openvdb::Vec3I& tri = merged.mesh.triangles[t];
-        out.triangles.push_back({pk[tri[0]], pk[tri[1]], pk[tri[2]]});
+        openvdb::Vec3I& tri = tris[t];
+        for (int k = 0; k < 3; ++k) {
+            if (tri[k] >= i0 && tri[k] < i1) {
+                tri[k] -= openvdb::Index32(i0);
+            } else {
+                out.foreignKeys.push_back(pk[tri[k]]);
+                tri[k] = MeshColumns::kForeignCorner;
+            }
+        }
     }
+    tris.erase(tris.begin() + std::ptrdiff_t(t1), tris.end());
+    tris.erase(tris.begin(), tris.begin() + std::ptrdiff_t(t0));
+    out.triangles = std::move(tris);
+    std::vector<openvdb::Vec3s>& points = merged.mesh.points;
+    points.erase(points.begin() + std::ptrdiff_t(i1), points.end());
+    points.erase(points.begin(), points.begin() + std::ptrdiff_t(i0));
+    out.points = std::move(points);
+    keys.pointKeys.erase(keys.pointKeys.begin() + std::ptrdiff_t(i1), keys.pointKeys.end());
+    keys.pointKeys.erase(keys.pointKeys.begin(), keys.pointKeys.begin() + std::ptrdiff_t(i0));
+    out.pointKeys = std::move(keys.pointKeys);
     out.stats.points = i1 - i0;
     out.stats.triangles = t1 - t0;
     out.stats.weldedPoints = unweldedPoints - (i1 - i0);

@@ -35,19 +35,54 @@ SlabPartition partitionColumns(const std::vector<std::pair<int, std::uint64_t>>&
         sums.push_back(sums.back() + n);
     }
     const std::uint64_t total = sums.back();
+    const size_t last = sums.size() - 1;
     SlabPartition p;
     p.begins.push_back(beginBlock * 8);
-    size_t i = 0;
+    // The least bound on a part's leaves that some cut into @a parts runs meets (binary search:
+    // greedy packing from the left says whether a bound can be met), then cuts that meet it,
+    // each as near to where the running sum reaches r/parts of the total as the bound allows.
+    std::uint64_t widest = 0;
+    for (size_t k = 1; k <= last; ++k) widest = std::max(widest, sums[k] - sums[k - 1]);
+    // The last plane whose sum is at most @a limit.
+    auto lastWithin = [&](std::uint64_t limit) {
+        return size_t(std::upper_bound(sums.begin(), sums.end(), limit) - sums.begin()) - 1;
+    };
+    auto partsNeeded = [&](std::uint64_t bound) {
+        std::uint64_t n = 0;
+        for (size_t i = 0; sums[i] < total; ++n) i = lastWithin(sums[i] + bound);
+        return n;
+    };
+    std::uint64_t lo = widest, hi = std::max(widest, total);
+    while (lo < hi) {
+        const std::uint64_t mid = lo + (hi - lo) / 2;
+        if (partsNeeded(mid) <= std::uint64_t(parts)) hi = mid;
+        else lo = mid + 1;
+    }
+    const std::uint64_t bound = lo;
+    // fromRight[k]: the first plane from which the rest fits in k parts under the bound (packing
+    // from the right end, which leaves the most room before it).
+    std::vector<size_t> fromRight(size_t(parts) + 1, last);
+    for (int k = 1; k <= parts; ++k) {
+        const size_t j = fromRight[size_t(k) - 1];
+        const std::uint64_t need = sums[j] > bound ? sums[j] - bound : 0;
+        fromRight[size_t(k)] = size_t(std::lower_bound(sums.begin(), sums.end(), need) - sums.begin());
+    }
+    size_t i = 0, prev = 0;
     for (int r = 1; r < parts; ++r) {
         // The plane whose running sum is nearest to r/parts of the total (ties: the lower one;
-        // of planes with one sum, the first), never below the previous cut.
+        // of planes with one sum, the first) ...
         const long double target = (long double)total * r / parts;
         while (i + 1 < sums.size() && (long double)sums[i + 1] < target) ++i;
         size_t best = i;
         if (i + 1 < sums.size() && (long double)sums[i + 1] - target < target - (long double)sums[i]) best = i + 1;
         while (best > 0 && sums[best - 1] == sums[best]) --best;
-        const std::int64_t plane = std::max(at[best] * 8, p.begins.back());
-        p.begins.push_back(total == 0 ? beginBlock * 8 : plane);
+        // ... within what the bound allows: this part at most the bound, the rest in the parts left.
+        const size_t most = lastWithin(sums[prev] + bound);
+        const size_t least = std::max(prev, fromRight[size_t(parts - r)]);
+        best = std::max(least, std::min(best, most));
+        best = std::max(best, prev);
+        p.begins.push_back(total == 0 ? beginBlock * 8 : at[best] * 8);
+        prev = best;
     }
     p.begins.push_back(endBlock * 8);
     // The leaves of each part, from the same sums.

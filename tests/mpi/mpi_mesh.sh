@@ -85,7 +85,7 @@ errors)
     refused "max_memory\|memory" -limit max_memory=1K -read s.vdb -mesh -write out.ply
     # Refused half-way (a read or a merge over the bound, after the temporary file was made).
     "$tool" -sphere radius=150.3 lattice=bcc -write big.vdb > /dev/null
-    refused "not enough memory" -limit max_memory=100M -read big.vdb -mesh -write out.ply
+    refused "not enough memory" -limit max_memory=60M -read big.vdb -mesh -write out.ply
     cp s.vdb keep.vdb
     ln -s s.vdb alias.ply
     refused "being read\|input\|same file" -read s.vdb -mesh -write alias.ply

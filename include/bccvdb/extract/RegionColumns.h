@@ -9,13 +9,12 @@
 //     // plane looked at, and one block beyond the stretch.
 //     const std::vector<std::int64_t> cuts = bccvdb::regionCutPlanes(slabs, 10, 20);
 //     const bccvdb::MeshColumns part = bccvdb::meshColumns(slabs, 4, cuts.front());
-//     // part.points follow those of columns below 4; part.triangles name corners by key.
+//     // part.points follow those of columns below 4; corners beyond it are named by key.
 // @endcode
 #pragma once
 
 #include <bccvdb/extract/Region.h>
 
-#include <array>
 #include <cstdint>
 #include <vector>
 
@@ -42,10 +41,15 @@ struct MeshColumns {
     /// they follow those of the stretch before. World space.
     std::vector<openvdb::Vec3s> points;
     std::vector<std::uint64_t> pointKeys; ///< per point: its edge (Region.h), ascending
-    /// The whole mesh's triangles anchored in the columns, in its order and winding, each corner
-    /// named by its point's key: a point of this stretch or, within one index of its ends, of the
-    /// stretch before or after.
-    std::vector<std::array<std::uint64_t, 3>> triangles;
+    /// A corner of triangles that is a point of the stretch before or after (within one index
+    /// of the ends), named by the next of foreignKeys.
+    static constexpr openvdb::Index32 kForeignCorner = ~openvdb::Index32(0);
+    /// The whole mesh's triangles anchored in the columns, in its order and winding: each corner
+    /// an index into points, or kForeignCorner.
+    std::vector<openvdb::Vec3I> triangles;
+    /// The keys of the kForeignCorner corners, in the order they come (triangle by triangle,
+    /// corner by corner).
+    std::vector<std::uint64_t> foreignKeys;
     /// points, triangles and the weld's figures of this stretch, as the whole extraction counts
     /// them; cells and blocks summed over the slabs that lie inside the columns.
     ExtractionStats stats;
@@ -59,13 +63,14 @@ struct MeshColumns {
 ///          planes (regionCutPlanes()) or lie at the volume's ends. The stretch is then exactly
 ///          the whole extraction's there (extractIsosurface() with the slabs' settings), weld and
 ///          snapping included.
+/// @param slabs    consumed: each is freed (or moved into the merge) as it is used
 /// @param threads  worker threads for the merge (0: TBB's default)
 /// @throw openvdb::ValueError when @a beginBlock > @a endBlock, when the slabs do not follow each
 ///        other, do not meet every column or disagree on the settings (as mergeRegionMeshes()),
 ///        and when a plane the slabs reach 24 indices beyond on both sides is not a cut plane;
 ///        as mergeRegionMeshes() for a stretch over the memory bound
 MeshColumns meshColumns(
-    const std::vector<RegionMesh>& slabs, std::int64_t beginBlock, std::int64_t endBlock, int threads = 0);
+    std::vector<RegionMesh> slabs, std::int64_t beginBlock, std::int64_t endBlock, int threads = 0);
 
 /// @brief Which of the stretches between consecutive block planes @a planes (non-decreasing)
 /// holds the point of @a key, as meshColumns() puts points in stretches: its index, or -1 when

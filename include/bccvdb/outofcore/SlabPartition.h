@@ -27,8 +27,9 @@ struct SlabPartition {
 };
 
 /// @brief Cut the block columns bx in [@a beginBlock, @a endBlock) into @a parts runs of
-/// consecutive columns, each as near total/parts leaves as the columns allow: the r-th cut is the
-/// column plane nearest to where the running sum of leaves reaches r/parts of the total.
+/// consecutive columns whose largest holds as few leaves as any such cut allows (the bottleneck
+/// is found by binary search over greedy packings); within that bound, the r-th cut is the column
+/// plane nearest to where the running sum of leaves reaches r/parts of the total.
 /// @param columns  leaves per column (block x, leaves), ascending by block x; columns outside
 ///                 the range count nothing
 /// @note A part may be empty where one column holds more than a part's share, or where there are
