@@ -3,9 +3,11 @@
 # a W2-size sphere (radius 400) and the radius-1200 sphere, meshed with mmh at iso 0:
 #   - one process with the volume in memory (vdb_bcc, 2 threads): time and peak RSS;
 #   - one process out of core, slab by slab, at two slab widths (the planner's, chunk=0, and
-#     chunk=64), under max_memory= a quarter of the in-memory peak: time and peak RSS;
+#     chunk=32), under max_memory= a quarter of the in-memory peak: time and peak RSS;
 #   - vdb_bcc_mpi on 2 ranks of 1 thread each beside the in-memory run (on a 2-core machine
-#     their ratio is the cost of the distributed path), with the ranks' balance and seam bytes;
+#     their ratio is the cost of the distributed path), with the ranks' balance and seam bytes,
+#     and on 4 ranks once (oversubscribed), for the memory each rank holds (peak: the largest
+#     rank's);
 #   - every PLY compared with the in-memory one (cmp).
 # The partitioner on a radius-8000 sphere's topology: build/bin/partition_study.
 # The in-memory and MPI rows are medians of REPS runs (3); the out-of-core rows run once.
@@ -40,7 +42,7 @@ median() {
 row() {
     local r=$1 what=$2 t=$3 m=$4 ply=$5
     if [ "$t" = refused ]; then
-        printf "%-8s %-36s refused: %s\n" "$r" "$what" "$(tail -1 run.txt)"
+        printf "%-8s %-36s refused: %s\n" "$r" "$what" "$(grep -m1 'error' run.txt || tail -1 run.txt)"
         return
     fi
     local same=-
@@ -57,12 +59,15 @@ for r in $radii; do
     row "$r" "in memory, 2 threads ($tris tris)" "$t0" "$m0" ""
     # A quarter of the in-memory peak, but no less than 200 MB (the process alone takes ~50 MB).
     bound=$((m0 / 4 > 200 ? m0 / 4 : 200))
-    for chunk in 0 64; do
+    for chunk in 0 32; do
         read -r t m <<< "$(measure "$tool" -limit max_memory="${bound}M" -read "$vdb" outofcore=on -mesh method=mmh chunk=$chunk threads=2 -write ooc.ply)"
         row "$r" "out of core, chunk=$chunk, max ${bound}M" "$t" "$m" ooc.ply
     done
     read -r t m <<< "$(median mpirun -q -np 2 --oversubscribe "$mpitool" -read "$vdb" -mesh method=mmh threads=1 -write mpi.ply)"
     row "$r" "mpirun -np 2, 1 thread each" "$t" "$m" mpi.ply
     grep '^  ' run.txt | sed 's/^/         /'
+    # Four ranks on the two cores (oversubscribed: slower), for what each rank holds.
+    read -r t m <<< "$(measure mpirun -q -np 4 --oversubscribe "$mpitool" -read "$vdb" -mesh method=mmh threads=1 -write mpi.ply)"
+    row "$r" "mpirun -np 4 (oversubscribed)" "$t" "$m" mpi.ply
     rm -f ooc.ply mpi.ply
 done

@@ -564,7 +564,9 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
             most = std::max(most, x);
         }
         for (double x : sent) bytesMost = std::max(bytesMost, x);
-        std::cout << "  mpi: " << ranks.size << " ranks, " << opt.threads << " thread(s) each; slabs cut at x =";
+        std::cout << "  mpi: " << ranks.size << (ranks.size == 1 ? " rank, " : " ranks, ") << opt.threads << " thread(s) each; ";
+        if (cut.size() <= 2) std::cout << "one slab";
+        else std::cout << "slabs cut at x =";
         for (size_t r = 1; r + 1 < cut.size(); ++r) std::cout << " " << cut[r] * 8;
         std::cout << std::fixed << std::setprecision(3) << "; balance (most/mean) leaves " << partition.imbalance()
                   << ", intersected cells " << (mean > 0 ? most / mean : 0.0) << "; seam bytes exchanged per rank at most "

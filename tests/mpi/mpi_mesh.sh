@@ -35,7 +35,7 @@ same() {
     [ "$a" = "$b" ] || fail "-mesh $*: '$a' against '$b'"
     [ "$(grep 'samples at the isovalue' ref.txt || true)" = "$(grep 'samples at the isovalue' out.txt || true)" ] ||
         fail "-mesh $*: the weld's figures differ"
-    grep -q "^  mpi: $np ranks" out.txt || fail "no mpi line"
+    if [ "$np" = 1 ]; then grep -q "^  mpi: 1 rank, .*; one slab;" out.txt; else grep -q "^  mpi: $np ranks, .*; slabs cut at x = " out.txt; fi || fail "no mpi line"
     echo "ok: -mesh $* $write ($(grep '^wrote' out.txt))"
 }
 
