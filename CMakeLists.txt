@@ -206,7 +206,7 @@ if(BCCVDB_BUILD_TESTS)
     # byte; its refusals are one line, on every rank count (tests/mpi/mpi_mesh.sh).
     if(BCCVDB_HAVE_MPI)
         foreach(_np 1 2 3)
-            foreach(_case sphere welded snapped options errors)
+            foreach(_case sphere pieces welded snapped options errors)
                 add_test(NAME Mpi.${_case}.np${_np}
                     COMMAND bash ${CMAKE_CURRENT_SOURCE_DIR}/tests/mpi/mpi_mesh.sh $<TARGET_FILE:vdb_bcc>
                             $<TARGET_FILE:vdb_bcc_mpi> ${MPIEXEC_EXECUTABLE} ${_np} ${_case})

@@ -36,6 +36,7 @@
 #include <chrono>
 #include <cstdint>
 #include <cstdio>
+#include <cstdlib>
 #include <iomanip>
 #include <iostream>
 #include <limits>
@@ -189,24 +190,101 @@ double since(std::chrono::steady_clock::time_point t0)
     return std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
 }
 
-/// How far the cells of a slab read beyond it, and its blocks' scan (MeshVdbFile.cc's halo).
-constexpr int kReadHalo = 24;
+/// How far a slab's region reads beyond it (Region.h).
+constexpr int kReadHalo = kRegionReadHalo;
 /// Planes after a rank's nominal start where it looks for a cut plane before giving up (then
 /// the rank before it meshes on to the next rank's cut).
 constexpr int kCutWindow = 64;
-/// How far beyond a plane the slabs reach to judge it (regionCutPlanes()).
-constexpr int kCutReach = 24;
+/// How far beyond a plane the slabs reach to judge it (RegionColumns.h).
+constexpr int kCutReach = kRegionCutReach;
 
-/// One rank's work: the samples it read, the slabs it extracts, the stretch it makes, and what
-/// it took.
+/// Blocks between the planes where a rank's pieces may end: 0, about an eighth of its stretch;
+/// BCCVDB_MPI_PIECE_BLOCKS=N (6 or more) sets it, so that the tests make many pieces of small
+/// volumes.
+std::int64_t pieceBlocksFromEnvironment()
+{
+    const char* text = std::getenv("BCCVDB_MPI_PIECE_BLOCKS");
+    if (!text || !*text) return 0;
+    char* end = nullptr;
+    const long n = std::strtol(text, &end, 10);
+    if (*end != '\0' || n < 6 || n > (1L << 20)) throw UsageError("BCCVDB_MPI_PIECE_BLOCKS must be a number of blocks from 6 on, not '" + std::string(text) + "'");
+    return n;
+}
+
+/// One rank's work: the samples it read, the slabs it holds, and what it took.
 struct RankWork {
     std::shared_ptr<const BccFloatGrid> read; ///< the samples of its last read
     std::int64_t readFrom = 0, readTo = -1;   ///< the anchors whose slabs that read can mesh
     std::vector<RegionMesh> slabs;            ///< consecutive along x
-    MeshColumns stretch;
-    std::vector<openvdb::Vec3s> normals;
-    double readSeconds = 0, extractSeconds = 0, mergeSeconds = 0;
+    double readSeconds = 0, extractSeconds = 0, mergeSeconds = 0, encodeSeconds = 0;
+    std::uint64_t pieces = 0; ///< of its stretch, meshed one after the other
 };
+
+/// What a rank makes of its stretch, piece by piece: its points as PLY vertex records, with
+/// their keys; its triangles, each corner an index into the stretch's points or
+/// MeshColumns::kForeignCorner (another rank's point, its key the next of foreignKeys); and the
+/// stretch's figures, summed as the whole extraction counts them.
+struct RankStretch {
+    std::vector<std::uint64_t> pointKeys; ///< ascending: each piece's follow the one before
+    std::string vertexBytes;
+    std::vector<openvdb::Vec3I> triangles;
+    std::vector<std::uint64_t> foreignKeys;
+    ExtractionStats stats;
+};
+
+/// Append the piece @a m (the next stretch along x) to @a out: its vertex records are written
+/// now, so that its points need not be kept.
+void appendPiece(RankStretch& out, const MeshColumns& m, const std::vector<openvdb::Vec3s>& normals, bool binary)
+{
+    if (out.pointKeys.size() + m.pointKeys.size() >= MeshColumns::kForeignCorner) {
+        throw openvdb::ValueError("a rank's stretch holds more than 2^32 - 1 points: run on more ranks");
+    }
+    if (binary) checkAllocation(m.points.size() * (normals.empty() ? 12 : 24), "vertex records");
+    appendPlyVertexBytes(out.vertexBytes, m.points, normals, binary);
+    const auto first = openvdb::Index32(out.pointKeys.size());
+    out.pointKeys.insert(out.pointKeys.end(), m.pointKeys.begin(), m.pointKeys.end());
+    out.triangles.reserve(out.triangles.size() + m.triangles.size());
+    for (openvdb::Vec3I t : m.triangles) {
+        for (int k = 0; k < 3; ++k) {
+            if (t[k] != MeshColumns::kForeignCorner) t[k] += first;
+        }
+        out.triangles.push_back(t);
+    }
+    out.foreignKeys.insert(out.foreignKeys.end(), m.foreignKeys.begin(), m.foreignKeys.end());
+    ExtractionStats& st = out.stats;
+    st.points += m.stats.points;
+    st.triangles += m.stats.triangles;
+    st.cellsVisited += m.stats.cellsVisited;
+    st.cellsIntersected += m.stats.cellsIntersected;
+    st.blocksVisited += m.stats.blocksVisited;
+    st.blocksSkipped += m.stats.blocksSkipped;
+    st.cellPasses += m.stats.cellPasses;
+    st.weldedPoints += m.stats.weldedPoints;
+    st.weldedTriangles += m.stats.weldedTriangles;
+    st.pointsKeptApart += m.stats.pointsKeptApart;
+}
+
+/// Name the corners that are points of another piece of this rank's stretch by their index, in
+/// place; the foreign corners left are other ranks' points.
+void resolveOwnCorners(RankStretch& s)
+{
+    std::vector<std::uint64_t> others;
+    size_t f = 0;
+    for (openvdb::Vec3I& t : s.triangles) {
+        for (int k = 0; k < 3; ++k) {
+            if (t[k] != MeshColumns::kForeignCorner) continue;
+            const std::uint64_t key = s.foreignKeys[f++];
+            auto it = std::lower_bound(s.pointKeys.begin(), s.pointKeys.end(), key);
+            if (it != s.pointKeys.end() && *it == key) {
+                t[k] = openvdb::Index32(it - s.pointKeys.begin());
+            } else {
+                others.push_back(key);
+            }
+        }
+    }
+    if (f != s.foreignKeys.size()) throw std::logic_error("foreign corners and their keys disagree");
+    s.foreignKeys.swap(others);
+}
 
 /// Read the samples that slabs of anchors [@a x0, @a x1) need (their cells and blocks' scan
 /// reach kReadHalo beyond), dropping the slabs and samples held.
@@ -349,16 +427,18 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     const std::int64_t kNone = std::numeric_limits<std::int64_t>::max();
 
     // 1. Each rank reads its slab with margins and finds the first cut plane at or after its
-    //    nominal start (within kCutWindow). The slabs near the start are a block wide, so that
-    //    the stretch can start at any plane there; the rest of its slab is one. The read reaches
-    //    far enough on for the slabs up to where the next rank is likely to cut.
+    //    nominal start (within kCutWindow), from slabs a block wide near the start, so that the
+    //    stretch can start at any plane there. The read reaches on to where the next rank can
+    //    cut, so that step 2 meshes the stretch from it.
     RankWork w;
     std::int64_t myCut = kNone;
     float lo = std::numeric_limits<float>::max(), hi = std::numeric_limits<float>::lowest();
     ranks.collectively([&] {
         if (X1 <= X0) return; // no leaves here: nothing to look for
         readFor(w, *file, *v, std::max(X0 - kCutReach, d0), std::min(X1 + kCutWindow + 8, d1));
-        extractSlabs(w, domain, slabCuts(X0 - kCutReach, X1, d0, d1, {{X0 - 8, X0 + kCutWindow + 8}}), iso, method, opt);
+        extractSlabs(w, domain,
+            slabCuts(X0 - kCutReach, std::min(X1 + kCutReach, X0 + kCutWindow + kCutReach + 8), d0, d1, {{X0 - 8, X0 + kCutWindow + 8}}),
+            iso, method, opt);
         if (ranks.rank == 0 || w.slabs.empty()) return;
         // The planes the slabs can judge: 24 indices inside them, and before the next rank's
         // start. (>> 3: block indices round down, negative ones too.)
@@ -376,51 +456,118 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     }
     const std::int64_t b = cut[size_t(ranks.rank)], e = cut[size_t(ranks.rank) + 1];
 
-    // 2. The stretch [b, e): the slabs from one block before b to one block past e, cut at b
-    //    and e. Those of the nominal slab serve, with the slabs past it up to e (from the same
-    //    read where it reaches; a rank after this one that found no cut plane moves e further).
+    // 2. The stretch [b, e), in pieces of about an eighth of it (at least 16 blocks) that end at
+    //    cut planes, each made (meshColumns) as soon as the slabs reach past its end, its vertex
+    //    records written at once: a rank holds its triangles, keys and records, and only one
+    //    piece's slabs and merge at a time. Slabs are cut at b and e and at the planes where a
+    //    piece may end, with a block-wide slab on each side of those (the only slabs two pieces
+    //    share, copied); step 1's slabs serve where they follow on from b (a rank after this one
+    //    that found no cut plane moves e further; then the read may not reach, and is redone).
+    RankStretch s;
     ranks.collectively([&] {
+        const std::int64_t pieceBlocks = pieceBlocksFromEnvironment();
         if (e <= b) {
             w.slabs.clear();
             w.read.reset();
             return;
         }
         const std::int64_t from = std::max(b * 8 - 8, d0), to = std::min(e * 8 + 8, d1);
-        auto cutAt = [&](std::int64_t x) {
-            for (const RegionMesh& s : w.slabs) {
-                if (s.region.min().x() < x && std::int64_t(s.region.max().x()) + 1 > x) return false;
+        auto straddled = [&](std::int64_t x) {
+            for (const RegionMesh& slab : w.slabs) {
+                if (slab.region.min().x() < x && std::int64_t(slab.region.max().x()) + 1 > x) return true;
             }
-            return true;
+            return false;
         };
-        const bool starts = !w.slabs.empty() && w.slabs.front().region.min().x() <= from && cutAt(b * 8);
-        const std::int64_t reached = w.slabs.empty() ? from : std::int64_t(w.slabs.back().region.max().x()) + 1;
-        if (starts && reached >= e * 8 && cutAt(e * 8) && reached >= to) {
-            // Nothing to add.
-        } else if (starts && reached <= e * 8 && to <= w.readTo) {
-            extractSlabs(w, domain, slabCuts(reached, to, d0, d1, {{e * 8, e * 8}}), iso, method, opt);
-        } else {
-            readFor(w, *file, *v, from, to);
-            extractSlabs(w, domain, slabCuts(from, to, d0, d1, {{b * 8, b * 8}, {e * 8, e * 8}}), iso, method, opt);
+        auto before = [&](std::int64_t x) { // the first slab at or past x
+            return std::find_if(w.slabs.begin(), w.slabs.end(), [&](const RegionMesh& slab) { return slab.region.min().x() >= x; });
+        };
+        w.slabs.erase(w.slabs.begin(), before(from));
+        w.slabs.erase(before(to), w.slabs.end());
+        const bool reuse = !w.slabs.empty() && w.slabs.front().region.min().x() == from && !straddled(b * 8) &&
+                           !straddled(e * 8) && w.read && from >= w.readFrom && to <= w.readTo;
+        if (!reuse) {
+            if (w.read && from >= w.readFrom && to <= w.readTo) {
+                w.slabs.clear();
+            } else {
+                readFor(w, *file, *v, from, to);
+            }
         }
-        const auto tm = std::chrono::steady_clock::now();
-        w.stretch = meshColumns(std::move(w.slabs), b, e, opt.threads);
+        const std::int64_t held = w.slabs.empty() ? from : std::int64_t(w.slabs.back().region.max().x()) + 1;
+        // Where a piece may end (block planes), and the slabs' cuts from the slabs held on.
+        const std::int64_t q = pieceBlocks > 0 ? pieceBlocks : std::max<std::int64_t>(16, (e - b + 7) / 8);
+        std::vector<std::int64_t> ends, cuts = {b * 8, e * 8, to};
+        auto heldCut = [&](std::int64_t x) {
+            return x == held || std::any_of(w.slabs.begin(), w.slabs.end(), [&](const RegionMesh& slab) { return slab.region.min().x() == x; });
+        };
+        for (std::int64_t c = b + q; c + 6 <= e; c += q) {
+            if (c * 8 + 8 <= held) {
+                // Among step 1's block-wide slabs.
+                if (heldCut(c * 8 - 8) && heldCut(c * 8) && heldCut(c * 8 + 8)) ends.push_back(c);
+            } else if (c * 8 - 8 >= held) {
+                ends.push_back(c);
+                for (std::int64_t x : {c * 8 - 8, c * 8, c * 8 + 8, c * 8 + kCutReach + 8}) cuts.push_back(x);
+            }
+        }
+        cuts.erase(std::remove_if(cuts.begin(), cuts.end(), [&](std::int64_t x) { return x <= held || x > to; }), cuts.end());
+        cuts.push_back(held);
+        std::sort(cuts.begin(), cuts.end());
+        cuts.erase(std::unique(cuts.begin(), cuts.end()), cuts.end());
+        size_t cut = 1; // the slabs held end at cuts[cut - 1]
+        auto extractThrough = [&](std::int64_t x) {
+            for (; cut < cuts.size() && cuts[cut - 1] <= x; ++cut) extractSlabs(w, domain, {cuts[cut - 1], cuts[cut]}, iso, method, opt);
+        };
+        size_t next = 0;
+        for (std::int64_t start = b; start < e;) {
+            // The first plane where a piece may end that is a cut plane (the slabs reach 24
+            // indices past it to tell), else e.
+            std::int64_t end = e;
+            while (next < ends.size() && end == e) {
+                const std::int64_t c = ends[next++];
+                extractThrough(c * 8 + kCutReach - 1);
+                if (!regionCutPlanes(w.slabs, c, c).empty()) end = c;
+            }
+            if (end == e) extractThrough(to);
+            // The piece's slabs: moved, except the two beside its end, which the next piece
+            // meshes beside its start too.
+            const auto tm = std::chrono::steady_clock::now();
+            std::vector<RegionMesh> piece;
+            size_t moved = 0;
+            for (RegionMesh& slab : w.slabs) {
+                if (slab.region.min().x() >= end * 8 + 8) break;
+                if (end < e && std::int64_t(slab.region.max().x()) + 1 > end * 8 - 8) {
+                    piece.push_back(slab);
+                } else {
+                    piece.push_back(std::move(slab));
+                    ++moved;
+                }
+            }
+            w.slabs.erase(w.slabs.begin(), w.slabs.begin() + std::ptrdiff_t(moved));
+            MeshColumns m = meshColumns(std::move(piece), start, end, opt.threads);
+            w.mergeSeconds += since(tm);
+            const auto te = std::chrono::steady_clock::now();
+            std::vector<openvdb::Vec3s> n;
+            if (normals) {
+                PolygonMesh points;
+                points.points.swap(m.points);
+                n = gradientNormals(*w.read, points);
+                m.points.swap(points.points);
+            }
+            appendPiece(s, m, n, job.binary);
+            w.encodeSeconds += since(te);
+            ++w.pieces;
+            start = end;
+        }
         w.slabs.clear();
-        w.mergeSeconds += since(tm);
-        if (normals) {
-            PolygonMesh points;
-            points.points = w.stretch.points;
-            w.normals = gradientNormals(*w.read, points);
-        }
+        resolveOwnCorners(s);
         if (w.read->activeSampleCount() > 0) std::tie(lo, hi) = w.read->valueRange();
         w.read.reset();
     });
-    MeshColumns& s = w.stretch;
 
     // 3. Global indices: this rank's points follow those of the ranks before; a corner of
     //    another rank's stretch is asked of it (Alltoallv of keys, and back of indices).
     const auto tx = std::chrono::steady_clock::now();
-    const std::uint64_t firstPoint = ranks.exclusiveSum(s.points.size());
-    const std::uint64_t points = ranks.sum(s.points.size()), triangles = ranks.sum(s.triangles.size());
+    const std::uint64_t firstPoint = ranks.exclusiveSum(s.pointKeys.size());
+    const std::uint64_t points = ranks.sum(s.pointKeys.size()), triangles = ranks.sum(s.triangles.size());
     // Almost always a mistyped isovalue: said as vdb_bcc -mesh says it, before anything is written.
     float valueLo = 0, valueHi = 0;
     MPI_Allreduce(&lo, &valueLo, 1, MPI_FLOAT, MPI_MIN, MPI_COMM_WORLD);
@@ -448,19 +595,29 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     });
     std::vector<int> sendCounts(size_t(ranks.size)), recvCounts(size_t(ranks.size)), sendAt(size_t(ranks.size)),
         recvAt(size_t(ranks.size));
-    std::vector<std::uint64_t> sendKeys;
-    for (int r = 0; r < ranks.size; ++r) {
-        sendAt[size_t(r)] = int(sendKeys.size());
-        sendCounts[size_t(r)] = int(asked[size_t(r)].size());
-        sendKeys.insert(sendKeys.end(), asked[size_t(r)].begin(), asked[size_t(r)].end());
-    }
+    std::vector<std::uint64_t> sendKeys, recvKeys, answers, replies;
+    ranks.collectively([&] {
+        for (int r = 0; r < ranks.size; ++r) {
+            sendAt[size_t(r)] = int(sendKeys.size());
+            sendCounts[size_t(r)] = int(asked[size_t(r)].size());
+            sendKeys.insert(sendKeys.end(), asked[size_t(r)].begin(), asked[size_t(r)].end());
+        }
+    });
     MPI_Alltoall(sendCounts.data(), 1, MPI_INT, recvCounts.data(), 1, MPI_INT, MPI_COMM_WORLD);
-    int received = 0;
-    for (int r = 0; r < ranks.size; ++r) {
-        recvAt[size_t(r)] = received;
-        received += recvCounts[size_t(r)];
-    }
-    std::vector<std::uint64_t> recvKeys(static_cast<size_t>(received)), answers(static_cast<size_t>(received)), replies(sendKeys.size());
+    ranks.collectively([&] {
+        std::uint64_t received = 0;
+        for (int r = 0; r < ranks.size; ++r) {
+            recvAt[size_t(r)] = int(received);
+            received += std::uint64_t(recvCounts[size_t(r)]);
+        }
+        if (received > std::uint64_t(std::numeric_limits<int>::max())) {
+            throw openvdb::ValueError("a rank is asked for more seam points than MPI can count: run on fewer ranks");
+        }
+        checkAllocation((2 * received + sendKeys.size()) * sizeof(std::uint64_t), "the seam points' indices");
+        recvKeys.resize(size_t(received));
+        answers.resize(size_t(received));
+        replies.resize(sendKeys.size());
+    });
     MPI_Alltoallv(sendKeys.data(), sendCounts.data(), sendAt.data(), MPI_UINT64_T, recvKeys.data(), recvCounts.data(),
         recvAt.data(), MPI_UINT64_T, MPI_COMM_WORLD);
     const std::uint64_t kMissing = std::numeric_limits<std::uint64_t>::max();
@@ -499,16 +656,16 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     // 4. One PLY file: rank 0's header, then every rank's vertex records, then every rank's face
     //    records, each at the offset the ranks before it leave.
     const auto tw = std::chrono::steady_clock::now();
-    std::string vertexBytes, faceBytes, header;
+    std::string faceBytes, header;
+    const std::string& vertexBytes = s.vertexBytes;
     ranks.collectively([&] {
         header = plyHeaderBytes(job.output, points, triangles, normals, job.binary);
-        // Each part freed once encoded (binary records have fixed sizes: reserved exactly).
-        if (job.binary) vertexBytes.reserve(s.points.size() * (normals ? 24 : 12));
-        appendPlyVertexBytes(vertexBytes, s.points, w.normals, job.binary);
-        std::vector<openvdb::Vec3s>().swap(s.points);
-        std::vector<openvdb::Vec3s>().swap(w.normals);
         std::vector<std::uint64_t>().swap(s.pointKeys);
-        if (job.binary) faceBytes.reserve(s.triangles.size() * 13);
+        // The triangles freed once encoded (binary records have fixed sizes: reserved exactly).
+        if (job.binary) {
+            checkAllocation(s.triangles.size() * 13, "the face records of " + job.output);
+            faceBytes.reserve(s.triangles.size() * 13);
+        }
         appendPlyTriangleBytes(faceBytes, s.triangles, job.binary);
         std::vector<openvdb::Vec3I>().swap(s.triangles);
     });
@@ -522,22 +679,28 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     ranks.collectively([&] {
         if (openRc != MPI_SUCCESS) OPENVDB_THROW(openvdb::IoError, "cannot write '" << job.output << "': MPI-IO cannot open its temporary file");
     });
+    // MPI_File_sync and MPI_File_close are collective too: every rank reaches them, whatever
+    // its writes met, and only then do the ranks agree on what failed.
+    std::string writeError;
     try {
-        ranks.collectively([&] {
-            if (ranks.rank == 0) writeAt(fh, 0, header, job.output);
-            writeAt(fh, header.size() + vertexAt, vertexBytes, job.output);
-            writeAt(fh, header.size() + vertexTotal + faceAt, faceBytes, job.output);
-            if (MPI_File_sync(fh) != MPI_SUCCESS) OPENVDB_THROW(openvdb::IoError, "cannot write '" << job.output << "': MPI-IO's sync failed");
-        });
-    } catch (const AgreedFailure&) {
-        MPI_File_close(&fh);
-        throw;
+        if (ranks.rank == 0) writeAt(fh, 0, header, job.output);
+        writeAt(fh, header.size() + vertexAt, vertexBytes, job.output);
+        writeAt(fh, header.size() + vertexTotal + faceAt, faceBytes, job.output);
+    } catch (const openvdb::Exception& e) {
+        writeError = errorMessage(e);
     }
-    MPI_File_close(&fh);
+    const int syncRc = MPI_File_sync(fh);
+    const int closeRc = MPI_File_close(&fh);
+    ranks.collectively([&] {
+        if (!writeError.empty()) throw openvdb::IoError(writeError);
+        if (syncRc != MPI_SUCCESS || closeRc != MPI_SUCCESS) {
+            OPENVDB_THROW(openvdb::IoError, "cannot write '" << job.output << "': MPI-IO's sync or close failed");
+        }
+    });
     ranks.collectively([&] {
         if (ranks.rank == 0) ply->commit();
     });
-    const double writeSeconds = since(tw);
+    const double writeSeconds = since(tw) + w.encodeSeconds;
 
     // What it made, as vdb_bcc says it, and how the ranks shared the work.
     ExtractionStats st;
@@ -549,6 +712,7 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     st.weldedTriangles = ranks.sum(s.stats.weldedTriangles);
     st.pointsKeptApart = ranks.sum(s.stats.pointsKeptApart);
     const std::vector<double> work = ranks.gather(double(s.stats.cellsIntersected), MPI_DOUBLE);
+    const std::uint64_t pieces = ranks.sum(w.pieces);
     const std::vector<double> sent = ranks.gather(double(exchanged), MPI_DOUBLE);
     const double readMost = ranks.most(w.readSeconds), extractMost = ranks.most(w.extractSeconds),
                  mergeMost = ranks.most(w.mergeSeconds), exchangeMost = ranks.most(exchangeSeconds),
@@ -570,7 +734,7 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
         for (size_t r = 1; r + 1 < cut.size(); ++r) std::cout << " " << cut[r] * 8;
         std::cout << std::fixed << std::setprecision(3) << "; balance (most/mean) leaves " << partition.imbalance()
                   << ", intersected cells " << (mean > 0 ? most / mean : 0.0) << "; seam bytes exchanged per rank at most "
-                  << formatBytes(std::uint64_t(bytesMost)) << "\n  seconds (slowest rank): checking " << checkSeconds
+                  << formatBytes(std::uint64_t(bytesMost)) << "; " << pieces << " piece(s) in all\n  seconds (slowest rank): checking " << checkSeconds
                   << ", reading " << readMost << ", extracting " << extractMost << ", merging " << mergeMost
                   << ", exchanging " << exchangeMost << ", writing " << writeMost << "\n";
         std::cout.unsetf(std::ios::fixed);

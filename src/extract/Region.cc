@@ -251,9 +251,10 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
         st.blocksSkipped += p.stats.blocksSkipped;
         st.cellPasses += p.stats.cellPasses;
     }
-    // The sort entries, then (at most) the merged mesh and its keys beside the parts.
+    // The sort entries and the merge's buffer (a quarter of them), then (at most) the merged
+    // mesh and its keys beside the parts.
     checkAllocation(
-        saturatingAdd(saturatingMul(saturatingAdd(allPoints, allTriangles), sizeof(PartEntry)),
+        saturatingAdd(saturatingMul(saturatingAdd(allPoints, allTriangles), sizeof(PartEntry) + sizeof(PartEntry) / 4),
             saturatingAdd(
                 saturatingMul(allPoints, sizeof(openvdb::Vec3s) + 2 * sizeof(std::uint64_t)),
                 saturatingMul(allTriangles, sizeof(openvdb::Vec3I)))),
@@ -261,11 +262,14 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
             " points, " + std::to_string(allTriangles) + " triangles)");
 
     // Every part's elements by their keys (its point keys or its triangles' anchors), sorted.
-    // Each part's entries are a sorted run. Parts that follow each other in key order (slabs
-    // along x, as the stream and the MPI tool merge them) overlap only near their seams, so each
-    // run is merged into the sorted prefix from where it starts to overlap: linear, where a sort
-    // of a rank's 35 million entries took most of its merge. Parts that interleave (boxes
-    // across y or z) make the overlaps long; past a quarter of the entries moved, one sort of all.
+    // Each part's entries are a sorted run (extractRegion() makes them so; a run that is not,
+    // from a caller's own parts, sends everything to the one sort). Parts that follow each other
+    // in key order (slabs along x, as the stream and the MPI tool merge them) overlap only near
+    // their seams, so each run is merged into the sorted prefix from where it starts to overlap:
+    // linear, where one sort of all was most of the 9 s merge in vdb_bcc_mpi's radius-1200 run
+    // on 2 ranks (bench/large_volumes.sh, 2026-12-17). Parts that interleave (boxes across y or z)
+    // make the overlaps long; past a quarter of the entries moved, one sort of all. The merge's
+    // buffer is at most those moved, counted in the check above.
     auto sortedEntries = [&](std::vector<std::uint64_t> RegionMesh::*keysOf, std::uint64_t total) {
         std::vector<PartEntry> out;
         out.reserve(size_t(total));
@@ -275,6 +279,7 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
             const std::vector<std::uint64_t>& keys = parts[i].*keysOf;
             const size_t runStart = out.size();
             for (size_t k = 0; k < keys.size(); ++k) out.push_back({keys[k], std::uint32_t(i), std::uint32_t(k)});
+            if (merging && !std::is_sorted(keys.begin(), keys.end())) merging = false;
             if (!merging || runStart == 0 || runStart == out.size() || !(out[runStart] < out[runStart - 1])) continue;
             const auto from = std::upper_bound(out.begin(), out.begin() + std::ptrdiff_t(runStart), out[runStart]);
             moved += size_t(out.begin() + std::ptrdiff_t(runStart) - from);

@@ -20,6 +20,7 @@ namespace {
 /// How far beyond a plane the slabs must reach to hold every record near it: the band, and the
 /// cells that make a point there (within two indices of its sample), rounded up to a block.
 constexpr std::int64_t kCutReach = kRegionFreeBand + 8;
+static_assert(kCutReach == kRegionCutReach, "RegionColumns.h says how far slabs must reach");
 
 /// Refuse slabs that do not follow each other along x with the same y and z, or that disagree
 /// on the settings.

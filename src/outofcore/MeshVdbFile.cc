@@ -23,10 +23,8 @@ namespace bccvdb {
 
 namespace {
 
-/// A slab's region cells read one sample beyond it, and its blocks' scan the leaves within two
-/// blocks of its blocks (docs/regions.md, "How far the cells reach"): 8 for the block
-/// alignment, 16 for the two blocks.
-constexpr int kSlabHalo = 24;
+/// What a slab's region reads beyond it (Region.h).
+constexpr int kSlabHalo = kRegionReadHalo;
 
 /// A planning figure for a slab's region mesh, per leaf of the slab (both lattices): measured
 /// 3.7 KiB for MMH on a level-set sphere (RegionMeshStream::heldBytes()); MT makes 2.2 times the

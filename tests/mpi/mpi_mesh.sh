@@ -4,7 +4,7 @@
 # ranks, and expects the same PLY file byte for byte (a stronger check than the same mesh up
 # to order). The error cases expect one line on stderr, a non-zero exit and nothing written.
 #   mpi_mesh.sh VDB_BCC VDB_BCC_MPI MPIEXEC NP CASE
-#   CASE: sphere | welded | snapped | options | errors
+#   CASE: sphere | pieces | welded | snapped | options | errors
 set -euo pipefail
 tool=$1 mpitool=$2 mpiexec=$3 np=$4 case=$5
 work=$(mktemp -d)
@@ -57,6 +57,24 @@ sphere)
     # Off the samples: every block plane can be cut, the ranks cut at their nominal starts.
     "$tool" -sphere radius=40.3 lattice=bcc -write s.vdb > /dev/null
     for m in mmh mmo mt; do same s.vdb "" method=$m; done
+    # More ranks than columns of leaves: ranks with nothing to mesh.
+    "$tool" -sphere radius=3.3 lattice=bcc -write tiny.vdb > /dev/null
+    same tiny.vdb "" method=mmh
+    ;;
+pieces)
+    # Each rank's stretch in pieces 6 blocks apart (BCCVDB_MPI_PIECE_BLOCKS; by default an
+    # eighth of the stretch): pieces that end at cut planes, and through samples on the surface
+    # (radius 96 on the lattice), candidate ends the weld keeps from being cut.
+    "$tool" -sphere radius=250.3 lattice=bcc -write s.vdb > /dev/null
+    "$tool" -sphere radius=96 lattice=bcc -write w.vdb > /dev/null
+    export BCCVDB_MPI_PIECE_BLOCKS=6
+    same s.vdb "" method=mmh
+    # About 400 anchors along x hold mmh's cells here, 50 blocks: more pieces than ranks.
+    pieces=$(sed -n 's/.*; \([0-9]*\) piece(s) in all$/\1/p' out.txt)
+    [ -n "$pieces" ] && [ "$pieces" -gt "$np" ] || fail "$pieces pieces on $np ranks"
+    same s.vdb "" method=mt
+    same w.vdb "" method=mmh
+    same s.vdb "format=ascii" method=mmo normals=none
     ;;
 welded)
     # Samples on the surface (radius 18 on the lattice): the weld works all over, and the ranks
@@ -81,14 +99,15 @@ errors)
     refused "isovalue 40 lies outside" -read s.vdb -mesh iso=40 -write out.ply
     refused "chooses the slabs itself" -read s.vdb -mesh chunk=8 -write out.ply
     refused "in that order" -read s.vdb -write out.ply
-    refused "does not exist\|No such file\|cannot" -read s.vdb -mesh -write no/such/folder/out.ply
-    refused "max_memory\|memory" -limit max_memory=1K -read s.vdb -mesh -write out.ply
+    refused "cannot write 'no/such/folder/out.ply'.*No such file or directory" -read s.vdb -mesh -write no/such/folder/out.ply
+    refused "not enough memory for checking VDB file 's.vdb'.*max_memory=1.00 KiB" -limit max_memory=1K -read s.vdb -mesh -write out.ply
+    BCCVDB_MPI_PIECE_BLOCKS=3 refused "BCCVDB_MPI_PIECE_BLOCKS must be a number of blocks from 6 on, not '3'" -read s.vdb -mesh -write out.ply
     # Refused half-way (a read or a merge over the bound, after the temporary file was made).
     "$tool" -sphere radius=150.3 lattice=bcc -write big.vdb > /dev/null
     refused "not enough memory" -limit max_memory=60M -read big.vdb -mesh -write out.ply
     cp s.vdb keep.vdb
     ln -s s.vdb alias.ply
-    refused "being read\|input\|same file" -read s.vdb -mesh -write alias.ply
+    refused "refusing to write 'alias.ply': it is the input file 's.vdb'" -read s.vdb -mesh -write alias.ply
     cmp s.vdb keep.vdb || fail "the input was changed through a link"
     ;;
 *)

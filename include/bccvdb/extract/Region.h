@@ -58,6 +58,12 @@ struct RegionMesh {
     openvdb::math::Transform::ConstPtr transform; ///< the volume's (primary) transform
 };
 
+/// How far beyond a region's box, along each axis, extractRegion() may read the volume: its
+/// cells one sample, its blocks' scan the leaves within two blocks (16 indices) of its blocks,
+/// and 8 for the block alignment (docs/regions.md, "How far the cells reach"). The samples of
+/// the box grown by this much are all a region's mesh needs.
+constexpr int kRegionReadHalo = 24;
+
 /// @brief Extract the cells of a BCC volume anchored in an index box of the primary lattice.
 /// @details A cell is anchored at a primary sample (docs/cell-geometry.md); the region's cells
 ///          read samples up to one index beyond the box (docs/regions.md gives each method's

@@ -20,6 +20,10 @@
 
 namespace bccvdb {
 
+/// How far beyond a plane (indices along x) slabs must reach for regionCutPlanes() to judge it:
+/// the band in which a record keeps it from being cut (16), rounded up to a block.
+constexpr int kRegionCutReach = 24;
+
 /// @brief The block planes x = 8k, k in [@a fromBlock, @a toBlock], at which a volume's mesh can
 /// be cut into stretches that meshColumns() makes on their own: those near which (16 indices,
 /// RegionStream.h) no point lies on, or within snap of, a sample, so that the sample weld and
