@@ -3,7 +3,7 @@
 // the others; the volume's anchors are cut into slabs along x balanced by their leaves
 // (SlabPartition.h); each rank reads its slab and a margin from the shared file, finds where
 // near its slab's start the mesh can be cut (RegionColumns.h), meshes the stretch from there to
-// where the next rank cuts, exchanges the global indices of the points its triangles share with
+// where the next rank cuts (in pieces, each written into vertex records at once), exchanges the global indices of the points its triangles share with
 // its neighbours, and writes its records into one PLY file with MPI-IO at offsets from an
 // exclusive scan of the ranks' record bytes. The file is byte for byte the one
 // `vdb_bcc -read F.vdb -mesh ... -write OUT.ply` writes. An error on any rank ends every rank
@@ -12,6 +12,9 @@
 //     mpirun -np 4 vdb_bcc_mpi [-limit max_memory=8G] -read big.vdb [grid=NAME]
 //         -mesh [method=mmh iso=0 weld=on snap=0 normals=gradient boundary=active threads=0]
 //         -write out.ply [format=binary]
+//
+// BCCVDB_MPI_PIECE_BLOCKS=N (6 or more): the spacing, in blocks, of the planes where a rank's
+// pieces may end (by default about an eighth of its stretch, at least 16); for the tests.
 #include "ToolArgs.h"
 #include "vdb_bcc_actions.h"
 
@@ -223,33 +226,53 @@ struct RankWork {
 /// What a rank makes of its stretch, piece by piece: its points as PLY vertex records, with
 /// their keys; its triangles, each corner an index into the stretch's points or
 /// MeshColumns::kForeignCorner (another rank's point, its key the next of foreignKeys); and the
-/// stretch's figures, summed as the whole extraction counts them.
+/// stretch's figures, summed as the whole extraction counts them. Records and triangles stay
+/// one buffer a piece (each sized once: a buffer grown piece by piece is copied, and its fresh
+/// pages faulted in, over and over; that cost 3 s of 33 on the radius-1200 sphere).
 struct RankStretch {
     std::vector<std::uint64_t> pointKeys; ///< ascending: each piece's follow the one before
-    std::string vertexBytes;
-    std::vector<openvdb::Vec3I> triangles;
+    std::vector<std::string> vertexBytes;
+    std::vector<std::vector<openvdb::Vec3I>> triangles;
     std::vector<std::uint64_t> foreignKeys;
     ExtractionStats stats;
+
+    std::uint64_t triangleCount() const
+    {
+        std::uint64_t n = 0;
+        for (const auto& t : triangles) n += t.size();
+        return n;
+    }
 };
+
+/// The bytes of @a pieces together.
+std::uint64_t totalBytes(const std::vector<std::string>& pieces)
+{
+    std::uint64_t n = 0;
+    for (const std::string& p : pieces) n += p.size();
+    return n;
+}
 
 /// Append the piece @a m (the next stretch along x) to @a out: its vertex records are written
 /// now, so that its points need not be kept.
-void appendPiece(RankStretch& out, const MeshColumns& m, const std::vector<openvdb::Vec3s>& normals, bool binary)
+void appendPiece(RankStretch& out, MeshColumns&& m, const std::vector<openvdb::Vec3s>& normals, bool binary)
 {
     if (out.pointKeys.size() + m.pointKeys.size() >= MeshColumns::kForeignCorner) {
         throw openvdb::ValueError("a rank's stretch holds more than 2^32 - 1 points: run on more ranks");
     }
-    if (binary) checkAllocation(m.points.size() * (normals.empty() ? 12 : 24), "vertex records");
-    appendPlyVertexBytes(out.vertexBytes, m.points, normals, binary);
+    const size_t record = normals.empty() ? 12 : 24;
+    if (binary) checkAllocation(m.points.size() * record, "vertex records");
+    out.vertexBytes.emplace_back();
+    if (binary) out.vertexBytes.back().reserve(m.points.size() * record);
+    appendPlyVertexBytes(out.vertexBytes.back(), m.points, normals, binary);
+    std::vector<openvdb::Vec3s>().swap(m.points);
     const auto first = openvdb::Index32(out.pointKeys.size());
     out.pointKeys.insert(out.pointKeys.end(), m.pointKeys.begin(), m.pointKeys.end());
-    out.triangles.reserve(out.triangles.size() + m.triangles.size());
-    for (openvdb::Vec3I t : m.triangles) {
+    for (openvdb::Vec3I& t : m.triangles) {
         for (int k = 0; k < 3; ++k) {
             if (t[k] != MeshColumns::kForeignCorner) t[k] += first;
         }
-        out.triangles.push_back(t);
     }
+    out.triangles.push_back(std::move(m.triangles));
     out.foreignKeys.insert(out.foreignKeys.end(), m.foreignKeys.begin(), m.foreignKeys.end());
     ExtractionStats& st = out.stats;
     st.points += m.stats.points;
@@ -270,15 +293,17 @@ void resolveOwnCorners(RankStretch& s)
 {
     std::vector<std::uint64_t> others;
     size_t f = 0;
-    for (openvdb::Vec3I& t : s.triangles) {
-        for (int k = 0; k < 3; ++k) {
-            if (t[k] != MeshColumns::kForeignCorner) continue;
-            const std::uint64_t key = s.foreignKeys[f++];
-            auto it = std::lower_bound(s.pointKeys.begin(), s.pointKeys.end(), key);
-            if (it != s.pointKeys.end() && *it == key) {
-                t[k] = openvdb::Index32(it - s.pointKeys.begin());
-            } else {
-                others.push_back(key);
+    for (auto& piece : s.triangles) {
+        for (openvdb::Vec3I& t : piece) {
+            for (int k = 0; k < 3; ++k) {
+                if (t[k] != MeshColumns::kForeignCorner) continue;
+                const std::uint64_t key = s.foreignKeys[f++];
+                auto it = std::lower_bound(s.pointKeys.begin(), s.pointKeys.end(), key);
+                if (it != s.pointKeys.end() && *it == key) {
+                    t[k] = openvdb::Index32(it - s.pointKeys.begin());
+                } else {
+                    others.push_back(key);
+                }
             }
         }
     }
@@ -552,7 +577,7 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
                 n = gradientNormals(*w.read, points);
                 m.points.swap(points.points);
             }
-            appendPiece(s, m, n, job.binary);
+            appendPiece(s, std::move(m), n, job.binary);
             w.encodeSeconds += since(te);
             ++w.pieces;
             start = end;
@@ -567,7 +592,7 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     //    another rank's stretch is asked of it (Alltoallv of keys, and back of indices).
     const auto tx = std::chrono::steady_clock::now();
     const std::uint64_t firstPoint = ranks.exclusiveSum(s.pointKeys.size());
-    const std::uint64_t points = ranks.sum(s.pointKeys.size()), triangles = ranks.sum(s.triangles.size());
+    const std::uint64_t points = ranks.sum(s.pointKeys.size()), triangles = ranks.sum(s.triangleCount());
     // Almost always a mistyped isovalue: said as vdb_bcc -mesh says it, before anything is written.
     float valueLo = 0, valueHi = 0;
     MPI_Allreduce(&lo, &valueLo, 1, MPI_FLOAT, MPI_MIN, MPI_COMM_WORLD);
@@ -642,10 +667,12 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
         };
         // The corners as the whole file's indices, in place.
         size_t f = 0;
-        for (openvdb::Vec3I& tri : s.triangles) {
-            for (int k = 0; k < 3; ++k) {
-                const openvdb::Index32 c = tri[k];
-                tri[k] = openvdb::Index32(c != MeshColumns::kForeignCorner ? firstPoint + c : foreignIndex(s.foreignKeys[f++]));
+        for (auto& piece : s.triangles) {
+            for (openvdb::Vec3I& tri : piece) {
+                for (int k = 0; k < 3; ++k) {
+                    const openvdb::Index32 c = tri[k];
+                    tri[k] = openvdb::Index32(c != MeshColumns::kForeignCorner ? firstPoint + c : foreignIndex(s.foreignKeys[f++]));
+                }
             }
         }
     });
@@ -656,21 +683,26 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     // 4. One PLY file: rank 0's header, then every rank's vertex records, then every rank's face
     //    records, each at the offset the ranks before it leave.
     const auto tw = std::chrono::steady_clock::now();
-    std::string faceBytes, header;
-    const std::string& vertexBytes = s.vertexBytes;
+    std::string header;
+    const std::vector<std::string>& vertexBytes = s.vertexBytes;
+    std::vector<std::string> faceBytes;
     ranks.collectively([&] {
         header = plyHeaderBytes(job.output, points, triangles, normals, job.binary);
         std::vector<std::uint64_t>().swap(s.pointKeys);
-        // The triangles freed once encoded (binary records have fixed sizes: reserved exactly).
-        if (job.binary) {
-            checkAllocation(s.triangles.size() * 13, "the face records of " + job.output);
-            faceBytes.reserve(s.triangles.size() * 13);
+        // Each piece's triangles freed once encoded (binary records have fixed sizes: reserved
+        // exactly).
+        for (auto& piece : s.triangles) {
+            faceBytes.emplace_back();
+            if (job.binary) {
+                checkAllocation(piece.size() * 13, "the face records of " + job.output);
+                faceBytes.back().reserve(piece.size() * 13);
+            }
+            appendPlyTriangleBytes(faceBytes.back(), piece, job.binary);
+            std::vector<openvdb::Vec3I>().swap(piece);
         }
-        appendPlyTriangleBytes(faceBytes, s.triangles, job.binary);
-        std::vector<openvdb::Vec3I>().swap(s.triangles);
     });
-    const std::uint64_t vertexAt = ranks.exclusiveSum(vertexBytes.size()), vertexTotal = ranks.sum(vertexBytes.size());
-    const std::uint64_t faceAt = ranks.exclusiveSum(faceBytes.size());
+    const std::uint64_t vertexAt = ranks.exclusiveSum(totalBytes(vertexBytes)), vertexTotal = ranks.sum(totalBytes(vertexBytes));
+    const std::uint64_t faceAt = ranks.exclusiveSum(totalBytes(faceBytes));
     std::string temp = ranks.rank == 0 ? ply->tempPath() : std::string();
     ranks.broadcast(temp, 0);
     // MPI_File_open is collective, and fails on every rank or none.
@@ -684,8 +716,16 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     std::string writeError;
     try {
         if (ranks.rank == 0) writeAt(fh, 0, header, job.output);
-        writeAt(fh, header.size() + vertexAt, vertexBytes, job.output);
-        writeAt(fh, header.size() + vertexTotal + faceAt, faceBytes, job.output);
+        std::uint64_t at = header.size() + vertexAt;
+        for (const std::string& bytes : vertexBytes) {
+            writeAt(fh, at, bytes, job.output);
+            at += bytes.size();
+        }
+        at = header.size() + vertexTotal + faceAt;
+        for (const std::string& bytes : faceBytes) {
+            writeAt(fh, at, bytes, job.output);
+            at += bytes.size();
+        }
     } catch (const openvdb::Exception& e) {
         writeError = errorMessage(e);
     }
@@ -700,7 +740,7 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     ranks.collectively([&] {
         if (ranks.rank == 0) ply->commit();
     });
-    const double writeSeconds = since(tw) + w.encodeSeconds;
+    const double writeSeconds = since(tw);
 
     // What it made, as vdb_bcc says it, and how the ranks shared the work.
     ExtractionStats st;
@@ -715,7 +755,8 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     const std::uint64_t pieces = ranks.sum(w.pieces);
     const std::vector<double> sent = ranks.gather(double(exchanged), MPI_DOUBLE);
     const double readMost = ranks.most(w.readSeconds), extractMost = ranks.most(w.extractSeconds),
-                 mergeMost = ranks.most(w.mergeSeconds), exchangeMost = ranks.most(exchangeSeconds),
+                 mergeMost = ranks.most(w.mergeSeconds), encodeMost = ranks.most(w.encodeSeconds),
+                 exchangeMost = ranks.most(exchangeSeconds),
                  writeMost = ranks.most(writeSeconds);
     std::ostringstream isoText;
     isoText << iso;
@@ -732,11 +773,12 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
         if (cut.size() <= 2) std::cout << "one slab";
         else std::cout << "slabs cut at x =";
         for (size_t r = 1; r + 1 < cut.size(); ++r) std::cout << " " << cut[r] * 8;
-        std::cout << std::fixed << std::setprecision(3) << "; balance (most/mean) leaves " << partition.imbalance()
-                  << ", intersected cells " << (mean > 0 ? most / mean : 0.0) << "; seam bytes exchanged per rank at most "
+        std::cout << std::fixed << std::setprecision(3) << "; balance (most/mean): leaves in the nominal slabs " << partition.imbalance()
+                  << ", intersected cells in the stretches meshed " << (mean > 0 ? most / mean : 0.0) << "; seam bytes exchanged per rank at most "
                   << formatBytes(std::uint64_t(bytesMost)) << "; " << pieces << " piece(s) in all\n  seconds (slowest rank): checking " << checkSeconds
                   << ", reading " << readMost << ", extracting " << extractMost << ", merging " << mergeMost
-                  << ", exchanging " << exchangeMost << ", writing " << writeMost << "\n";
+                  << ", normals and vertex records " << encodeMost << ", exchanging " << exchangeMost << ", writing "
+                  << writeMost << "\n";
         std::cout.unsetf(std::ios::fixed);
         std::cout << "wrote " << job.output << ": " << points << " points, " << triangles << " triangles"
                   << (normals ? ", normals" : "") << "\n";
