@@ -66,6 +66,24 @@ void expectStretchesAreTheWhole(const BccGrid<TreeT>& g, double iso, Method m, c
     for (size_t i = 0; i + 1 < planes.size(); ++i) {
         parts.push_back(meshColumns(slabsMeeting(slabs, planes[i] * 8 - 8, planes[i + 1] * 8 + 7), planes[i], planes[i + 1]));
     }
+    // Each point lies in its own stretch by stretchOfPointKey(), also among empty stretches
+    // (every inner plane twice: stretch i becomes 2i).
+    std::vector<std::int64_t> doubled = {planes.front()};
+    for (size_t i = 1; i + 1 < planes.size(); ++i) doubled.insert(doubled.end(), {planes[i], planes[i]});
+    doubled.push_back(planes.back());
+    for (size_t i = 0; i < parts.size(); ++i) {
+        for (std::uint64_t key : parts[i].pointKeys) {
+            ASSERT_EQ(stretchOfPointKey(planes, key), int(i)) << what;
+            ASSERT_EQ(stretchOfPointKey(doubled, key), int(2 * i)) << what;
+        }
+    }
+    // Keys before the first plane, and at or after the last, are in none.
+    for (const MeshColumns& p : parts) {
+        for (std::uint64_t key : p.pointKeys) {
+            ASSERT_EQ(stretchOfPointKey({planes.back(), planes.back() + 1}, key), -1) << what;
+            ASSERT_EQ(stretchOfPointKey({planes.front() - 2, planes.front() - 1}, key), -1) << what;
+        }
+    }
     // Every key to its index in the concatenation, then the triangles by key.
     PolygonMesh mesh;
     ExtractionStats stats;
