@@ -517,4 +517,44 @@ std::vector<int> regionRecordX(const RegionMesh& part)
 
 } // namespace detail
 
+detail::MergedColumns detail::mergeColumns(std::vector<RegionMesh>& parts, std::int64_t from, std::int64_t to, int threads)
+{
+    const std::uint64_t p0 = pointKeyFloor(from), p1 = pointKeyFloor(to);
+    const std::uint64_t a0 = anchorKeyFloor(from), a1 = anchorKeyFloor(to);
+    // The columns' points and triangles before the weld (a point two parts share, once).
+    std::vector<std::uint64_t> unweldedKeys;
+    std::uint64_t unweldedTriangles = 0;
+    for (const RegionMesh& p : parts) {
+        for (std::uint64_t k : p.pointKeys) {
+            if (k >= p0 && k < p1) unweldedKeys.push_back(k);
+        }
+        for (std::uint64_t a : p.triangleAnchors) unweldedTriangles += (a >= a0 && a < a1) ? 1 : 0;
+    }
+    std::sort(unweldedKeys.begin(), unweldedKeys.end());
+    const std::uint64_t unweldedPoints =
+        std::uint64_t(std::unique(unweldedKeys.begin(), unweldedKeys.end()) - unweldedKeys.begin());
+    std::vector<std::uint64_t>().swap(unweldedKeys);
+
+    MergedColumns out;
+    if (threads > 0) {
+        tbb::task_arena arena(threads);
+        arena.execute([&] { out.merged = mergeRegionMeshesKeyed(parts, &out.keys); });
+    } else {
+        out.merged = mergeRegionMeshesKeyed(parts, &out.keys);
+    }
+    parts.clear();
+    const std::vector<std::uint64_t>& pk = out.keys.pointKeys;
+    const std::vector<std::uint64_t>& ak = out.keys.triangleAnchors;
+    out.pointsBegin = size_t(std::lower_bound(pk.begin(), pk.end(), p0) - pk.begin());
+    out.pointsEnd = size_t(std::lower_bound(pk.begin(), pk.end(), p1) - pk.begin());
+    out.trianglesBegin = size_t(std::lower_bound(ak.begin(), ak.end(), a0) - ak.begin());
+    out.trianglesEnd = size_t(std::lower_bound(ak.begin(), ak.end(), a1) - ak.begin());
+    out.weld.weldedPoints = unweldedPoints - (out.pointsEnd - out.pointsBegin);
+    out.weld.weldedTriangles = unweldedTriangles - (out.trianglesEnd - out.trianglesBegin);
+    for (const auto& k : out.keys.keptApart) {
+        if (k.first >= p0 && k.first < p1) out.weld.pointsKeptApart += k.second;
+    }
+    return out;
+}
+
 } // namespace bccvdb

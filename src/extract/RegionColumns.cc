@@ -5,8 +5,6 @@
 
 #include <bccvdb/extract/RegionColumns.h>
 
-#include <tbb/task_arena.h>
-
 #include <algorithm>
 #include <sstream>
 #include <string>
@@ -133,10 +131,6 @@ MeshColumns meshColumns(std::vector<RegionMesh> slabs, std::int64_t b, std::int6
     // triangle at a point of the stretch is there, and no weld decision near the context's outer
     // ends reaches the stretch (its ends are cut planes).
     std::vector<RegionMesh> parts;
-    const std::uint64_t p0 = pointKeyFloor(b), p1 = pointKeyFloor(e);
-    const std::uint64_t a0 = anchorKeyFloor(b), a1 = anchorKeyFloor(e);
-    std::vector<std::uint64_t> unweldedKeys;
-    std::uint64_t unweldedTriangles = 0;
     for (RegionMesh& s : slabs) {
         const openvdb::CoordBBox r = s.region;
         const bool inside = std::int64_t(r.min().x()) >= b * 8 && std::int64_t(r.max().x()) < e * 8;
@@ -157,32 +151,12 @@ MeshColumns meshColumns(std::vector<RegionMesh> slabs, std::int64_t b, std::int6
             parts.push_back(trimRegionMesh(s, b - 1, e + 1));
         }
         s = RegionMesh(); // what is left of the slab goes now
-        const RegionMesh& p = parts.back();
-        for (std::uint64_t k : p.pointKeys) {
-            if (k >= p0 && k < p1) unweldedKeys.push_back(k);
-        }
-        for (std::uint64_t a : p.triangleAnchors) unweldedTriangles += (a >= a0 && a < a1) ? 1 : 0;
     }
-    std::sort(unweldedKeys.begin(), unweldedKeys.end());
-    const std::uint64_t unweldedPoints =
-        std::uint64_t(std::unique(unweldedKeys.begin(), unweldedKeys.end()) - unweldedKeys.begin());
-    std::vector<std::uint64_t>().swap(unweldedKeys);
-
-    MergedRegionKeys keys;
-    ExtractionResult merged;
-    if (threads > 0) {
-        tbb::task_arena arena(threads);
-        arena.execute([&] { merged = mergeRegionMeshesKeyed(parts, &keys); });
-    } else {
-        merged = mergeRegionMeshesKeyed(parts, &keys);
-    }
-    parts.clear();
+    MergedColumns mc = mergeColumns(parts, b, e, threads);
+    ExtractionResult& merged = mc.merged;
+    MergedRegionKeys& keys = mc.keys;
     const std::vector<std::uint64_t>& pk = keys.pointKeys;
-    const std::vector<std::uint64_t>& ak = keys.triangleAnchors;
-    const size_t i0 = size_t(std::lower_bound(pk.begin(), pk.end(), p0) - pk.begin());
-    const size_t i1 = size_t(std::lower_bound(pk.begin(), pk.end(), p1) - pk.begin());
-    const size_t t0 = size_t(std::lower_bound(ak.begin(), ak.end(), a0) - ak.begin());
-    const size_t t1 = size_t(std::lower_bound(ak.begin(), ak.end(), a1) - ak.begin());
+    const size_t i0 = mc.pointsBegin, i1 = mc.pointsEnd, t0 = mc.trianglesBegin, t1 = mc.trianglesEnd;
     // The stretch's own, in place (the merged mesh is most of it: no copy beside it).
     std::vector<openvdb::Vec3I>& tris = merged.mesh.triangles;
     for (size_t t = t0; t < t1; ++t) {
@@ -208,11 +182,9 @@ MeshColumns meshColumns(std::vector<RegionMesh> slabs, std::int64_t b, std::int6
     out.pointKeys = std::move(keys.pointKeys);
     out.stats.points = i1 - i0;
     out.stats.triangles = t1 - t0;
-    out.stats.weldedPoints = unweldedPoints - (i1 - i0);
-    out.stats.weldedTriangles = unweldedTriangles - (t1 - t0);
-    for (const auto& k : keys.keptApart) {
-        if (k.first >= p0 && k.first < p1) out.stats.pointsKeptApart += k.second;
-    }
+    out.stats.weldedPoints = mc.weld.weldedPoints;
+    out.stats.weldedTriangles = mc.weld.weldedTriangles;
+    out.stats.pointsKeptApart = mc.weld.pointsKeptApart;
     return out;
 }
 

@@ -49,5 +49,24 @@ void checkRegionMesh(const RegionMesh& part, const RegionMesh& first, size_t ind
 /// mergeRegionMeshes() in the caller's task arena, and with @a keys (when given) filled in.
 ExtractionResult mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, MergedRegionKeys* keys);
 
+/// The merge of the region meshes around the block columns [from, to), and where the columns'
+/// own points (their edges' canonical samples in the columns) and triangles (anchored there)
+/// lie in it: [pointsBegin, pointsEnd) and [trianglesBegin, trianglesEnd), both in key order.
+struct MergedColumns {
+    ExtractionResult merged;
+    MergedRegionKeys keys;
+    size_t pointsBegin = 0, pointsEnd = 0, trianglesBegin = 0, trianglesEnd = 0;
+    /// The weld's figures for the columns' own points and triangles (weldedPoints,
+    /// weldedTriangles, pointsKeptApart; nothing else set).
+    ExtractionStats weld;
+};
+
+/// @brief Merge @a parts, the slabs' meshes within one block of the columns [@a fromBlock,
+/// @a toBlock) (whole, or trimmed to them: trimRegionMesh()), for the streamed merge and the
+/// stretches (RegionStream.cc, RegionColumns.cc).
+/// @param parts    cleared once merged
+/// @param threads  worker threads for the merge (0: the caller's task arena)
+MergedColumns mergeColumns(std::vector<RegionMesh>& parts, std::int64_t fromBlock, std::int64_t toBlock, int threads);
+
 } // namespace detail
 } // namespace bccvdb

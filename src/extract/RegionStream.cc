@@ -5,7 +5,6 @@
 
 #include <bccvdb/extract/RegionStream.h>
 
-#include <tbb/task_arena.h>
 
 #include <algorithm>
 #include <cmath>
@@ -114,38 +113,13 @@ void RegionMeshStream::commit(std::int64_t blockX, bool last)
     // anchor), and no weld decision near the context's outer ends reaches the piece (the planes
     // are free).
     std::vector<RegionMesh> parts;
+    for (const Slab& s : mWindow) parts.push_back(trimRegionMesh(s.mesh, from - 1, to + 1));
+    MergedColumns mc = mergeColumns(parts, from, to, mThreads);
+    const ExtractionResult& merged = mc.merged;
+    const std::vector<std::uint64_t>& pk = mc.keys.pointKeys;
+    const std::vector<std::uint64_t>& ak = mc.keys.triangleAnchors;
     const std::uint64_t p0 = pointKeyFloor(from), p1 = pointKeyFloor(to);
-    const std::uint64_t a0 = anchorKeyFloor(from), a1 = anchorKeyFloor(to);
-    std::vector<std::uint64_t> unweldedKeys;
-    std::uint64_t unweldedTriangles = 0;
-    for (const Slab& s : mWindow) {
-        parts.push_back(trimRegionMesh(s.mesh, from - 1, to + 1));
-        const RegionMesh& p = parts.back();
-        for (std::uint64_t k : p.pointKeys) {
-            if (k >= p0 && k < p1) unweldedKeys.push_back(k);
-        }
-        for (std::uint64_t a : p.triangleAnchors) unweldedTriangles += (a >= a0 && a < a1) ? 1 : 0;
-    }
-    std::sort(unweldedKeys.begin(), unweldedKeys.end());
-    const std::uint64_t unweldedPoints =
-        std::uint64_t(std::unique(unweldedKeys.begin(), unweldedKeys.end()) - unweldedKeys.begin());
-    std::vector<std::uint64_t>().swap(unweldedKeys);
-
-    MergedRegionKeys keys;
-    ExtractionResult merged;
-    if (mThreads > 0) {
-        tbb::task_arena arena(mThreads);
-        arena.execute([&] { merged = mergeRegionMeshesKeyed(parts, &keys); });
-    } else {
-        merged = mergeRegionMeshesKeyed(parts, &keys);
-    }
-    parts.clear();
-    const std::vector<std::uint64_t>& pk = keys.pointKeys;
-    const std::vector<std::uint64_t>& ak = keys.triangleAnchors;
-    const size_t i0 = size_t(std::lower_bound(pk.begin(), pk.end(), p0) - pk.begin());
-    const size_t i1 = size_t(std::lower_bound(pk.begin(), pk.end(), p1) - pk.begin());
-    const size_t t0 = size_t(std::lower_bound(ak.begin(), ak.end(), a0) - ak.begin());
-    const size_t t1 = size_t(std::lower_bound(ak.begin(), ak.end(), a1) - ak.begin());
+    const size_t i0 = mc.pointsBegin, i1 = mc.pointsEnd, t0 = mc.trianglesBegin, t1 = mc.trianglesEnd;
 
     StreamedMeshPiece piece;
     piece.firstPoint = mPoints;
@@ -216,11 +190,9 @@ void RegionMeshStream::commit(std::int64_t blockX, bool last)
         }
     }
     // The weld's figures for the piece's own points and triangles.
-    mStats.weldedPoints += unweldedPoints - (i1 - i0);
-    mStats.weldedTriangles += unweldedTriangles - (t1 - t0);
-    for (const auto& k : keys.keptApart) {
-        if (k.first >= p0 && k.first < p1) mStats.pointsKeptApart += k.second;
-    }
+    mStats.weldedPoints += mc.weld.weldedPoints;
+    mStats.weldedTriangles += mc.weld.weldedTriangles;
+    mStats.pointsKeptApart += mc.weld.pointsKeptApart;
     mPoints += i1 - i0;
     mTriangles += piece.triangles.size();
     mAnyCommitted = true;
