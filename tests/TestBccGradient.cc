@@ -3,11 +3,13 @@
 // (containingTetrahedron).
 #include <bccvdb/analysis/MeshError.h>
 #include <bccvdb/core/DelaunayTetrahedron.h>
+#include <bccvdb/core/Gradient.h>
 #include <bccvdb/core/Synthetic.h>
 #include <bccvdb/extract/Extract.h>
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 using namespace bccvdb;
@@ -148,4 +150,36 @@ TEST(BccGradient, ExtractionReturnsTheSameNormalsAsGradientNormals)
     const openvdb::FloatGrid::Ptr c = createCartesianMarschnerLobb(24);
     const ExtractionResult m = marchingCubes(*c, 0.5, options);
     EXPECT_EQ(m.normals, gradientNormals(*c, m.mesh));
+}
+
+TEST(BccGradient, NormalsAreEachPointsGradientBitForBit)
+{
+    // gradientNormals() reuses the samples' gradients across points (Gradient.cc); each normal
+    // must still be exactly the normalised bccGradient() at its point, computed on its own.
+    // Points in a shuffled order (the reuse is then rare) and in the mesh's (frequent), a
+    // sphere through samples (points on samples, where tetrahedron weights vanish) and off them,
+    // float and double.
+    auto expectEach = [](const auto& g, double iso, const char* what) {
+        for (Method m : {Method::MT, Method::MMH}) {
+            PolygonMesh mesh = extractIsosurface(g, iso, m, ExtractionOptions()).mesh;
+            ASSERT_GT(mesh.points.size(), 1000u) << what;
+            for (bool shuffled : {false, true}) {
+                if (shuffled) std::shuffle(mesh.points.begin(), mesh.points.end(), std::mt19937(5));
+                const std::vector<openvdb::Vec3s> normals = gradientNormals(g, mesh);
+                ASSERT_EQ(normals.size(), mesh.points.size());
+                size_t differ = 0;
+                for (size_t i = 0; i < mesh.points.size(); ++i) {
+                    const openvdb::Vec3s& p = mesh.points[i];
+                    const Vec3d v = bccGradient(g, Vec3d(p.x(), p.y(), p.z()));
+                    const double len = v.length();
+                    const Vec3d u = len > 0.0 ? v / len : Vec3d(0.0);
+                    differ += normals[i] == openvdb::Vec3s(float(u.x()), float(u.y()), float(u.z())) ? 0 : 1;
+                }
+                EXPECT_EQ(differ, 0u) << what << " " << methodName(m) << (shuffled ? " shuffled" : "");
+            }
+        }
+    };
+    expectEach(createBccLevelSetSphere<openvdb::FloatTree>(18.0, Vec3d(0.0), 1.0, 3.0), 0.0, "on samples");
+    expectEach(createBccLevelSetSphere<openvdb::DoubleTree>(20.3, Vec3d(0.3, -0.2, 0.1), 1.0, 3.0), 0.0, "double");
+    expectEach(createBccMarschnerLobb(21), 0.5, "Marschner-Lobb");
 }

@@ -6,9 +6,12 @@
 #include <openvdb/tree/ValueAccessor.h>
 
 #include <tbb/blocked_range.h>
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
 #include <cmath>
+#include <cstdint>
+#include <vector>
 
 namespace bccvdb {
 
@@ -97,19 +100,56 @@ Vec3d bccSampleGradientIndex(Accessor<TreeT>& primary, Accessor<TreeT>& secondar
     return (4.0 / 3.0) * g8 + (1.0 / 3.0) * g6 - (2.0 / 3.0) * g12;
 }
 
-template<typename TreeT>
-Vec3d bccGradientWith(Accessor<TreeT>& primary, Accessor<TreeT>& secondary,
-    const openvdb::math::Transform& xform, const Vec3d& world)
+/// The gradient at @a world: the samples' gradients (@a sampleGradient, a Sample to its
+/// gradient in index units) interpolated over the Delaunay tetrahedron that holds it.
+template<typename SampleGradient>
+Vec3d bccGradientWith(SampleGradient&& sampleGradient, const openvdb::math::Transform& xform, const Vec3d& world)
 {
     const Vec3d x = xform.worldToIndex(world);
     const DelaunayTetrahedron t = containingTetrahedron(x);
     Vec3d g(0.0);
     for (int n = 0; n < 4; ++n) {
         if (t.weights[size_t(n)] == 0.0) continue;
-        g += t.weights[size_t(n)] * bccSampleGradientIndex(primary, secondary, t.vertices[size_t(n)]);
+        g += t.weights[size_t(n)] * sampleGradient(t.vertices[size_t(n)]);
     }
     return xform.baseMap()->applyIJT(g, x);
 }
+
+/// The samples' gradients one thread has computed lately. A mesh's points come in extraction
+/// order, so consecutive points lie in the same few cells, and each sample near a surface is a
+/// corner of the tetrahedra of about four points: without this, most of the normals' time went
+/// to computing the same sample's 38 neighbours again (1.36 s of a 1.70 s `vdb_bcc -mesh` on
+/// the radius-400 sphere). Direct-mapped: a slot holds the last sample that hashed to it, with
+/// the whole sample as its key, so a value is exactly bccSampleGradientIndex()'s, and the
+/// normals are bit for bit those computed without it.
+class SampleGradientCache {
+public:
+    template<typename TreeT>
+    const Vec3d& get(Accessor<TreeT>& primary, Accessor<TreeT>& secondary, const Sample& sample)
+    {
+        const Coord& c = sample.ijk;
+        const std::uint32_t h = (std::uint32_t(c.x()) * 73856093u) ^ (std::uint32_t(c.y()) * 19349663u) ^
+                                (std::uint32_t(c.z()) * 83492791u) ^ (sample.lattice == Lattice::Primary ? 0u : 0x9e3779b9u);
+        Slot& slot = mSlots[(h ^ (h >> 15)) & (kSlots - 1)];
+        if (!slot.used || slot.lattice != sample.lattice || slot.ijk != c) {
+            slot.used = true;
+            slot.lattice = sample.lattice;
+            slot.ijk = c;
+            slot.gradient = bccSampleGradientIndex(primary, secondary, sample);
+        }
+        return slot.gradient;
+    }
+
+private:
+    static constexpr size_t kSlots = size_t(1) << 12;
+    struct Slot {
+        Vec3d gradient;
+        Coord ijk;
+        Lattice lattice = Lattice::Primary;
+        bool used = false;
+    };
+    std::vector<Slot> mSlots = std::vector<Slot>(kSlots);
+};
 
 template<typename GridT>
 std::vector<Vec3s> gridNormals(const GridT& grid, const PolygonMesh& mesh)
@@ -129,10 +169,13 @@ template<typename TreeT>
 std::vector<Vec3s> bccNormals(const BccGrid<TreeT>& grid, const PolygonMesh& mesh)
 {
     std::vector<Vec3s> out(mesh.points.size());
+    tbb::enumerable_thread_specific<SampleGradientCache> caches;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
         Accessor<TreeT> p(grid.primary().tree()), s(grid.secondary().tree());
+        SampleGradientCache& cache = caches.local();
+        auto sampleGradient = [&](const Sample& sample) -> const Vec3d& { return cache.get(p, s, sample); };
         for (size_t i = r.begin(); i < r.end(); ++i) {
-            out[i] = unitFloat(bccGradientWith<TreeT>(p, s, grid.primary().transform(), toDouble(mesh.points[i])));
+            out[i] = unitFloat(bccGradientWith(sampleGradient, grid.primary().transform(), toDouble(mesh.points[i])));
         }
     });
     return out;
@@ -149,7 +192,8 @@ template<typename TreeT>
 Vec3d bccGradientAt(const BccGrid<TreeT>& grid, const Vec3d& world)
 {
     Accessor<TreeT> p(grid.primary().tree()), s(grid.secondary().tree());
-    return bccGradientWith<TreeT>(p, s, grid.primary().transform(), world);
+    return bccGradientWith([&](const Sample& sample) { return bccSampleGradientIndex(p, s, sample); },
+        grid.primary().transform(), world);
 }
 
 } // namespace
