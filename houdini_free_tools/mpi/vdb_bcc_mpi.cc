@@ -201,16 +201,23 @@ constexpr int kCutWindow = 64;
 /// How far beyond a plane the slabs reach to judge it (RegionColumns.h).
 constexpr int kCutReach = kRegionCutReach;
 
+/// The fewest blocks between planes where a rank's pieces may end: a plane's slab cuts (8c - 8,
+/// 8c, 8c + 8, 8c + 32) must come before the next plane's, and before the stretch's end.
+constexpr std::int64_t kMinPieceBlocks = 6;
+
 /// Blocks between the planes where a rank's pieces may end: 0, about an eighth of its stretch;
-/// BCCVDB_MPI_PIECE_BLOCKS=N (6 or more) sets it, so that the tests make many pieces of small
-/// volumes.
+/// BCCVDB_MPI_PIECE_BLOCKS=N (kMinPieceBlocks or more) sets it, so that the tests make many
+/// pieces of small volumes.
 std::int64_t pieceBlocksFromEnvironment()
 {
     const char* text = std::getenv("BCCVDB_MPI_PIECE_BLOCKS");
     if (!text || !*text) return 0;
     char* end = nullptr;
     const long n = std::strtol(text, &end, 10);
-    if (*end != '\0' || n < 6 || n > (1L << 20)) throw UsageError("BCCVDB_MPI_PIECE_BLOCKS must be a number of blocks from 6 on, not '" + std::string(text) + "'");
+    if (*end != '\0' || n < kMinPieceBlocks || n > (1L << 20)) {
+        throw UsageError("BCCVDB_MPI_PIECE_BLOCKS must be a number of blocks from " + std::to_string(kMinPieceBlocks) +
+                         " on, not '" + std::string(text) + "'");
+    }
     return n;
 }
 
@@ -386,7 +393,11 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
 {
     const auto t0 = std::chrono::steady_clock::now();
     Job job;
-    ranks.collectively([&] { job = parseJob(args); });
+    std::int64_t pieceBlocks = 0;
+    ranks.collectively([&] {
+        job = parseJob(args);
+        pieceBlocks = pieceBlocksFromEnvironment();
+    });
     ToolState state; // -limit's and -mesh's options, as vdb_bcc reads them
     state.inputs = {job.input};
     if (job.limit) {
@@ -490,7 +501,6 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
     //    that found no cut plane moves e further; then the read may not reach, and is redone).
     RankStretch s;
     ranks.collectively([&] {
-        const std::int64_t pieceBlocks = pieceBlocksFromEnvironment();
         if (e <= b) {
             w.slabs.clear();
             w.read.reset();
@@ -524,7 +534,7 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
         auto heldCut = [&](std::int64_t x) {
             return x == held || std::any_of(w.slabs.begin(), w.slabs.end(), [&](const RegionMesh& slab) { return slab.region.min().x() == x; });
         };
-        for (std::int64_t c = b + q; c + 6 <= e; c += q) {
+        for (std::int64_t c = b + q; c + kMinPieceBlocks <= e; c += q) {
             if (c * 8 + 8 <= held) {
                 // Among step 1's block-wide slabs.
                 if (heldCut(c * 8 - 8) && heldCut(c * 8) && heldCut(c * 8 + 8)) ends.push_back(c);
@@ -726,8 +736,10 @@ int run(const Ranks& ranks, const std::vector<std::string>& args)
             writeAt(fh, at, bytes, job.output);
             at += bytes.size();
         }
-    } catch (const openvdb::Exception& e) {
-        writeError = errorMessage(e);
+    } catch (const std::exception& failure) { // bad_alloc too: every rank must reach the sync
+        writeError = errorMessage(failure);
+    } catch (...) {
+        writeError = "cannot write '" + job.output + "'";
     }
     const int syncRc = MPI_File_sync(fh);
     const int closeRc = MPI_File_close(&fh);

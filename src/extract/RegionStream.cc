@@ -5,7 +5,6 @@
 
 #include <bccvdb/extract/RegionStream.h>
 
-
 #include <algorithm>
 #include <cmath>
 #include <limits>

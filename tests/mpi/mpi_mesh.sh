@@ -67,6 +67,10 @@ pieces)
     # (radius 96 on the lattice), candidate ends the weld keeps from being cut.
     "$tool" -sphere radius=250.3 lattice=bcc -write s.vdb > /dev/null
     "$tool" -sphere radius=96 lattice=bcc -write w.vdb > /dev/null
+    # The default spacing (an eighth of the stretch, at least 16 blocks): pieces on one rank.
+    same s.vdb "" method=mmh
+    pieces=$(sed -n 's/.*; \([0-9]*\) piece(s) in all$/\1/p' out.txt)
+    if [ "$np" = 1 ]; then [ -n "$pieces" ] && [ "$pieces" -gt 1 ] || fail "$pieces pieces on one rank by default"; fi
     export BCCVDB_MPI_PIECE_BLOCKS=6
     same s.vdb "" method=mmh
     # About 400 anchors along x hold mmh's cells here, 50 blocks: more pieces than ranks.
