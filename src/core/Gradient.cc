@@ -117,7 +117,8 @@ Vec3d bccGradientWith(SampleGradient&& sampleGradient, const openvdb::math::Tran
 
 /// The samples' gradients one thread has computed lately. A mesh's points come in extraction
 /// order, so consecutive points lie in the same few cells, and each sample near a surface is a
-/// corner of the tetrahedra of about four points: without this, most of the normals' time went
+/// corner of the tetrahedra of several points (4 lookups a point, 1.4 of them misses on a
+/// sphere: docs/gradients.md, "Cost"): without this, most of the normals' time went
 /// to computing the same sample's 38 neighbours again (1.36 s of a 1.70 s `vdb_bcc -mesh` on
 /// the radius-400 sphere). Direct-mapped: a slot holds the last sample that hashed to it, with
 /// the whole sample as its key, so a value is exactly bccSampleGradientIndex()'s, and the
