@@ -3,9 +3,9 @@
 // the others; the volume's anchors are cut into slabs along x balanced by their leaves
 // (SlabPartition.h); each rank reads its slab and a margin from the shared file, finds where
 // near its slab's start the mesh can be cut (RegionColumns.h), meshes the stretch from there to
-// where the next rank cuts (in pieces, each written into vertex records at once), exchanges the global indices of the points its triangles share with
-// its neighbours, and writes its records into one PLY file with MPI-IO at offsets from an
-// exclusive scan of the ranks' record bytes. The file is byte for byte the one
+// where the next rank cuts (in pieces, each written into vertex records at once), exchanges the
+// global indices of the points its triangles share with its neighbours, and writes its records
+// into one PLY file with MPI-IO at offsets from an exclusive scan of the ranks' record bytes. The file is byte for byte the one
 // `vdb_bcc -read F.vdb -mesh ... -write OUT.ply` writes. An error on any rank ends every rank
 // with the same one-line message and a non-zero exit, and leaves nothing under the target name.
 //
