@@ -1,6 +1,7 @@
 // Region.cc: merging region meshes into the whole volume's mesh, the ownership rule and the
 // domain a partition covers (Region.h, docs/regions.md). The regions themselves are extracted by
 // the extractor's own passes (Extract.cc, extractRegion()).
+#include "HugePages.h"
 #include "RegionKeys.h"
 #include "RegionMerge.h"
 #include "SampleSnap.h"
@@ -272,7 +273,7 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
     // buffer is at most those moved, counted in the check above.
     auto sortedEntries = [&](std::vector<std::uint64_t> RegionMesh::*keysOf, std::uint64_t total) {
         std::vector<PartEntry> out;
-        out.reserve(size_t(total));
+        reserveHuge(out, size_t(total));
         bool merging = true;
         size_t moved = 0;
         for (size_t i = 0; i < parts.size(); ++i) {
@@ -296,8 +297,7 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
     // Points: one per key, in key order, which is the whole extraction's order (RegionKeys.h).
     std::vector<PartEntry> entries = sortedEntries(&RegionMesh::pointKeys, allPoints);
     std::vector<std::vector<std::uint32_t>> remap(parts.size());
-    for (size_t i = 0; i < parts.size(); ++i)
-        remap[i].resize(parts[i].mesh.points.size());
+    for (size_t i = 0; i < parts.size(); ++i) resizeForWriting(remap[i], parts[i].mesh.points.size()); // every entry writes its own
     PolygonMesh& mesh = result.mesh;
     size_t distinct = 0;
     for (size_t e = 0; e < entries.size(); ++e)
@@ -306,8 +306,10 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
         OPENVDB_THROW(
             openvdb::ValueError, "the merged mesh has more points than 32-bit indices can address");
     }
-    mesh.points.resize(distinct);
-    std::vector<std::uint64_t> keys(distinct);
+    // Fresh arrays written in full below: huge pages, no zero-fill (HugePages.h).
+    resizeForWriting(mesh.points, distinct);
+    std::vector<std::uint64_t> keys;
+    resizeForWriting(keys, distinct);
     for (size_t e = 0, next = 0; e < entries.size(); ++e) {
         const PartEntry& en = entries[e];
         const openvdb::Vec3s& p = parts[en.part].mesh.points[en.index];
@@ -333,10 +335,10 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
     // Triangles: stably by anchor, the whole extraction's order (a cell's triangles come from
     // the one region that holds its anchor, in the order it made them).
     entries = sortedEntries(&RegionMesh::triangleAnchors, allTriangles);
-    mesh.triangles.resize(entries.size());
+    resizeForWriting(mesh.triangles, entries.size());
     std::vector<std::uint64_t> anchors;
     if (keysOut) {
-        anchors.resize(entries.size());
+        resizeForWriting(anchors, entries.size());
         for (size_t t = 0; t < entries.size(); ++t) anchors[t] = entries[t].key;
     }
     tbb::parallel_for(tbb::blocked_range<size_t>(0, entries.size(), 4096),
