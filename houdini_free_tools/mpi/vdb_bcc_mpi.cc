@@ -5,8 +5,8 @@
 // near its slab's start the mesh can be cut (RegionColumns.h), meshes the stretch from there to
 // where the next rank cuts (in pieces, each written into vertex records at once), exchanges the
 // global indices of the points its triangles share with its neighbours, and writes its records
-// into one PLY file with MPI-IO at offsets from an exclusive scan of the ranks' record bytes. The file is byte for byte the one
-// `vdb_bcc -read F.vdb -mesh ... -write OUT.ply` writes. An error on any rank ends every rank
+// into one PLY file with MPI-IO at offsets from an exclusive scan of the ranks' record bytes.
+// The file is byte for byte the one `vdb_bcc -read F.vdb -mesh ... -write OUT.ply` writes. An error on any rank ends every rank
 // with the same one-line message and a non-zero exit, and leaves nothing under the target name.
 //
 //     mpirun -np 4 vdb_bcc_mpi [-limit max_memory=8G] -read big.vdb [grid=NAME]
@@ -281,17 +281,7 @@ void appendPiece(RankStretch& out, MeshColumns&& m, const std::vector<openvdb::V
     }
     out.triangles.push_back(std::move(m.triangles));
     out.foreignKeys.insert(out.foreignKeys.end(), m.foreignKeys.begin(), m.foreignKeys.end());
-    ExtractionStats& st = out.stats;
-    st.points += m.stats.points;
-    st.triangles += m.stats.triangles;
-    st.cellsVisited += m.stats.cellsVisited;
-    st.cellsIntersected += m.stats.cellsIntersected;
-    st.blocksVisited += m.stats.blocksVisited;
-    st.blocksSkipped += m.stats.blocksSkipped;
-    st.cellPasses += m.stats.cellPasses;
-    st.weldedPoints += m.stats.weldedPoints;
-    st.weldedTriangles += m.stats.weldedTriangles;
-    st.pointsKeptApart += m.stats.pointsKeptApart;
+    out.stats += m.stats;
 }
 
 /// Name the corners that are points of another piece of this rank's stretch by their index, in

@@ -246,11 +246,7 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
     for (const RegionMesh& p : parts) {
         allPoints += p.mesh.points.size();
         allTriangles += p.mesh.triangles.size();
-        st.cellsVisited += p.stats.cellsVisited;
-        st.cellsIntersected += p.stats.cellsIntersected;
-        st.blocksVisited += p.stats.blocksVisited;
-        st.blocksSkipped += p.stats.blocksSkipped;
-        st.cellPasses += p.stats.cellPasses;
+        addCellWork(st, p.stats);
     }
     // The sort entries and the merge's buffer (a quarter of them), then (at most) the merged
     // mesh and its keys beside the parts.

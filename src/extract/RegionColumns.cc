@@ -134,13 +134,7 @@ MeshColumns meshColumns(std::vector<RegionMesh> slabs, std::int64_t b, std::int6
     for (RegionMesh& s : slabs) {
         const openvdb::CoordBBox r = s.region;
         const bool inside = std::int64_t(r.min().x()) >= b * 8 && std::int64_t(r.max().x()) < e * 8;
-        if (inside) {
-            out.stats.cellsVisited += s.stats.cellsVisited;
-            out.stats.cellsIntersected += s.stats.cellsIntersected;
-            out.stats.blocksVisited += s.stats.blocksVisited;
-            out.stats.blocksSkipped += s.stats.blocksSkipped;
-            out.stats.cellPasses += s.stats.cellPasses;
-        }
+        if (inside) addCellWork(out.stats, s.stats);
         if (std::int64_t(r.max().x()) < (b - 1) * 8 || std::int64_t(r.min().x()) >= (e + 1) * 8) continue;
         // A slab inside the stretch goes to the merge whole: its points all lie within one
         // index of it, and every triangle that uses one is in the merge too (no trimming could

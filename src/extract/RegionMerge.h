@@ -33,6 +33,17 @@ RegionMesh trimRegionMesh(const RegionMesh& part, std::int64_t lo, std::int64_t 
 /// The x (primary index space, rounded down) of the samples @a part's records name, ascending.
 std::vector<int> regionRecordX(const RegionMesh& part);
 
+/// Add the cells' and blocks' figures of @a part (a region mesh's, which the merge does not
+/// recount) to @a sum; its points, triangles and weld figures are the merge's to give.
+inline void addCellWork(ExtractionStats& sum, const ExtractionStats& part)
+{
+    sum.cellsVisited += part.cellsVisited;
+    sum.cellsIntersected += part.cellsIntersected;
+    sum.blocksVisited += part.blocksVisited;
+    sum.blocksSkipped += part.blocksSkipped;
+    sum.cellPasses += part.cellPasses;
+}
+
 /// The keys of a merged mesh's elements (RegionKeys.h), after the weld.
 struct MergedRegionKeys {
     std::vector<std::uint64_t> pointKeys;       ///< per point: its edge, ascending

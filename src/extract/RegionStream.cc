@@ -69,11 +69,7 @@ void RegionMeshStream::push(RegionMesh slab)
     mStarted = true;
     mLast = r;
     // The merge sums these from the parts; here each slab counts once, as it comes.
-    mStats.cellsVisited += slab.stats.cellsVisited;
-    mStats.cellsIntersected += slab.stats.cellsIntersected;
-    mStats.blocksVisited += slab.stats.blocksVisited;
-    mStats.blocksSkipped += slab.stats.blocksSkipped;
-    mStats.cellPasses += slab.stats.cellPasses;
+    addCellWork(mStats, slab.stats);
     Slab s;
     s.recordX = regionRecordX(slab);
     s.mesh = std::move(slab);
@@ -189,9 +185,7 @@ void RegionMeshStream::commit(std::int64_t blockX, bool last)
         }
     }
     // The weld's figures for the piece's own points and triangles.
-    mStats.weldedPoints += mc.weld.weldedPoints;
-    mStats.weldedTriangles += mc.weld.weldedTriangles;
-    mStats.pointsKeptApart += mc.weld.pointsKeptApart;
+    mStats += mc.weld; // the weld's figures only
     mPoints += i1 - i0;
     mTriangles += piece.triangles.size();
     mAnyCommitted = true;

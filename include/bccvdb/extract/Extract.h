@@ -35,6 +35,22 @@ struct ExtractionStats {
     /// lies a 1/1024 of its edge off the sample (or, snapped, at its own crossing), so that no
     /// two points coincide and no triangle has zero area.
     std::uint64_t pointsKeptApart = 0;
+    /// Add @a part's figures to these: the figures of disjoint parts of one extraction (regions,
+    /// stretches, pieces) sum to the whole's.
+    ExtractionStats& operator+=(const ExtractionStats& part)
+    {
+        cellsVisited += part.cellsVisited;
+        cellsIntersected += part.cellsIntersected;
+        triangles += part.triangles;
+        points += part.points;
+        blocksVisited += part.blocksVisited;
+        blocksSkipped += part.blocksSkipped;
+        cellPasses += part.cellPasses;
+        weldedPoints += part.weldedPoints;
+        weldedTriangles += part.weldedTriangles;
+        pointsKeptApart += part.pointsKeptApart;
+        return *this;
+    }
     /// Triangles per intersected cell (0 when no cell is intersected).
     double trianglesPerCell() const
     {
