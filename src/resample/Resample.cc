@@ -3,6 +3,7 @@
 // weights of every output index precomputed once per axis. Work and memory follow the active
 // input: only output leaves within a kernel radius of active input are visited.
 #include <bccvdb/resample/Resample.h>
+#include <bccvdb/resample/BccLeafResampler.h>
 
 #include <bccvdb/core/DelaunayTetrahedron.h>
 #include <bccvdb/core/MemoryBudget.h>
@@ -844,37 +845,163 @@ openvdb::CoordBBox cartesianBoxForBccBox(const BccBox& box, double scale)
     return CoordBBox(lo, hi);
 }
 
+// ---------------------------------------------------------------------------------------------
+// BccLeafResampler (BccLeafResampler.h): the leaves of resampleToBcc, from any part of the input
+
+void ResampleInputSummary::join(const ResampleInputSummary& o)
+{
+    if (!o.any) return;
+    if (!any) {
+        *this = o;
+        return;
+    }
+    activeBox.expand(o.activeBox);
+    allInteger = allInteger && o.allInteger;
+    min = std::min(min, o.min);
+    max = std::max(max, o.max);
+}
+
+template <typename TreeT> ResampleInputSummary summarizeResampleInput(const TreeT& tree, bool threaded)
+{
+    const InputStats<TreeT> stats = activeValueStats(tree, threaded);
+    ResampleInputSummary s;
+    if (!stats.any) return s;
+    s.any = true;
+    s.allInteger = stats.allInteger;
+    s.min = stats.min;
+    s.max = stats.max;
+    tree.evalActiveVoxelBoundingBox(s.activeBox);
+    return s;
+}
+
+template <typename TreeT>
+BccLeafResampler<TreeT>::BccLeafResampler(const ResampleOptions& options, const openvdb::math::Transform& input,
+    ValueT background, const ResampleInputSummary& whole)
+    : mOptions(options), mBackground(background)
+{
+    checkedKernel(options);
+    mVoxelSize = axisAlignedVoxelSize(input, "Cartesian input");
+    mScale = bccScale(options, mVoxelSize);
+    if (whole.any) {
+        const BccBox box = bccBoxForCartesianBox(whole.activeBox, mScale);
+        mClip[0] = box.primary;
+        mClip[1] = box.secondary;
+    }
+    const double bg = double(background);
+    const Rounding r = roundingFor(options, whole.allInteger && bg == std::floor(bg), whole.min, whole.max);
+    mRound = r.enabled;
+    mMin = r.min;
+    mMax = r.max;
+}
+
+template <typename TreeT> const CoordBBox* BccLeafResampler<TreeT>::clip(Lattice l) const
+{
+    return mOptions.clipToBox ? &mClip[l == Lattice::Primary ? 0 : 1] : nullptr;
+}
+
+template <typename TreeT> bool BccLeafResampler<TreeT>::hasSamples(Lattice l) const
+{
+    return !mOptions.clipToBox || !mClip[l == Lattice::Primary ? 0 : 1].empty();
+}
+
+template <typename TreeT>
+std::vector<Coord> BccLeafResampler<TreeT>::candidates(const TreeT& input, Lattice l) const
+{
+    if (!hasSamples(l)) return {};
+    std::vector<CoordBBox> regions;
+    activeRegions(input, regions);
+    return candidateLeaves(regions, checkedKernel(mOptions).supportRadius(), mScale,
+        l == Lattice::Primary ? 0.0 : 0.5, 0.0, clip(l));
+}
+
+template <typename TreeT>
+std::pair<int, int> BccLeafResampler<TreeT>::inputReach(Lattice l, int x0, int x1) const
+{
+    // Output o lies at input position u = (o + offset)·s; its taps lie within the support radius
+    // R of u (nearest: the voxel within ½; linear: floor(u) and floor(u) + 1), padded by one.
+    const double offset = l == Lattice::Primary ? 0.0 : 0.5;
+    const double R = checkedKernel(mOptions).supportRadius();
+    const double u0 = (double(x0) + offset) * mScale, u1 = (double(x1 + kLeafDim - 1) + offset) * mScale;
+    return {int(std::floor(u0 - R)) - 1, int(std::ceil(u1 + R)) + 1};
+}
+
+template <typename TreeT>
+std::uint64_t BccLeafResampler<TreeT>::leavesBytes(const std::vector<Coord>& origins) const
+{
+    return saturatingAdd(outputTreeBytes<TreeT>(origins, 1),
+        workerBytes<ValueT>(1.0 / mScale, checkedKernel(mOptions).supportRadius()));
+}
+
+template <typename TreeT>
+void BccLeafResampler<TreeT>::makeLeaves(const TreeT& input, Lattice l, const std::vector<Coord>& origins,
+    std::vector<std::unique_ptr<LeafT>>& out, Progress* progress) const
+{
+    out.clear();
+    if (origins.empty()) return;
+    const Kernel kernel = checkedKernel(mOptions);
+    const double outOffset = l == Lattice::Primary ? 0.0 : 0.5;
+    std::array<AxisTable, 3> tables;
+    for (int a = 0; a < 3; ++a) {
+        const auto span = leafSpan(origins, a);
+        tables[a] = makeAxisTable(span.first, span.second, mScale, outOffset, 0.0, kernel);
+    }
+    const std::array<const AxisTable*, 3> t{&tables[0], &tables[1], &tables[2]};
+    Rounding rounding;
+    rounding.enabled = mRound;
+    rounding.min = mMin;
+    rounding.max = mMax;
+    const CoordBBox* box = clip(l);
+    out.resize(origins.size());
+    forEachIndex(origins.size(), mOptions.threaded, [&](const tbb::blocked_range<size_t>& r) {
+        openvdb::tree::ValueAccessor<const TreeT> acc(input);
+        Scratch<ValueT> scratch;
+        LeafAccum accum;
+        for (size_t i = r.begin(); i != r.end(); ++i) {
+            accum.reset();
+            accumulateSeparable(acc, t, origins[i], 1.0, accum, scratch);
+            out[i].reset(makeLeaf<LeafT>(origins[i], accum, box, rounding, mBackground));
+        }
+        if (progress) progress->advance(r.size());
+    });
+}
+
+template class BccLeafResampler<openvdb::FloatTree>;
+template class BccLeafResampler<openvdb::DoubleTree>;
+template ResampleInputSummary summarizeResampleInput<openvdb::FloatTree>(const openvdb::FloatTree&, bool);
+template ResampleInputSummary summarizeResampleInput<openvdb::DoubleTree>(const openvdb::DoubleTree&, bool);
+
 namespace {
 
 /// @brief What resampleToBcc will make: per output lattice the candidate leaves (clipped as
 /// the output will be), and the peak heap of building both trees from them.
 struct BccPlan {
     std::array<std::vector<Coord>, 2> origins; ///< per lattice, sorted
-    std::array<CoordBBox, 2> clip;             ///< per lattice; used with clipToBox
     std::uint64_t peakBytes = 0;
 };
 
 template <typename TreeT>
-BccPlan planResampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOptions& options, const Kernel& kernel,
-    double scale)
+BccPlan planResampleToBcc(const openvdb::Grid<TreeT>& input, const BccLeafResampler<TreeT>& resampler)
 {
     BccPlan plan;
-    const CoordBBox active = input.evalActiveVoxelBoundingBox();
-    if (active.empty()) return plan;
-    std::vector<CoordBBox> regions;
-    activeRegions(input.tree(), regions);
-    const BccBox box = bccBoxForCartesianBox(active, scale);
-    plan.clip = {box.primary, box.secondary};
     std::uint64_t trees = 0;
-    for (int l = 0; l < 2; ++l) {
-        if (options.clipToBox && plan.clip[size_t(l)].empty()) continue;
-        plan.origins[size_t(l)] = candidateLeaves(regions, kernel.supportRadius(), scale, l ? 0.5 : 0.0,
-            0.0, options.clipToBox ? &plan.clip[size_t(l)] : nullptr);
-        // Both trees are held at the end (with one lattice's tables and pointers, counted twice).
-        trees = saturatingAdd(trees, outputTreeBytes<TreeT>(plan.origins[size_t(l)], 1));
+    for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
+        const size_t li = l == Lattice::Primary ? 0 : 1;
+        plan.origins[li] = resampler.candidates(input.tree(), l);
+        // Both trees are held at the end (with one lattice's tables, pointers and scratch, counted
+        // twice).
+        if (!plan.origins[li].empty()) trees = saturatingAdd(trees, resampler.leavesBytes(plan.origins[li]));
     }
-    plan.peakBytes = saturatingAdd(trees, workerBytes<typename TreeT::ValueType>(1.0 / scale, kernel.supportRadius()));
+    plan.peakBytes = trees;
     return plan;
+}
+
+/// The summary that fixes the clip box, without the values' pass (for the estimate alone).
+ResampleInputSummary boxOnlySummary(const openvdb::GridBase& input)
+{
+    ResampleInputSummary s;
+    s.activeBox = input.evalActiveVoxelBoundingBox();
+    s.any = !s.activeBox.empty();
+    return s;
 }
 
 } // namespace
@@ -882,59 +1009,38 @@ BccPlan planResampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOptio
 template <typename TreeT>
 std::uint64_t estimateResampleToBccBytes(const openvdb::Grid<TreeT>& input, const ResampleOptions& options)
 {
-    const double h = axisAlignedVoxelSize(input.transform(), "Cartesian input");
-    return planResampleToBcc(input, options, checkedKernel(options), bccScale(options, h)).peakBytes;
+    const BccLeafResampler<TreeT> resampler(options, input.transform(), input.background(), boxOnlySummary(input));
+    return planResampleToBcc(input, resampler).peakBytes;
 }
 
 template <typename TreeT>
 BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOptions& options)
 {
-    using ValueT = typename TreeT::ValueType;
     using LeafT = typename TreeT::LeafNodeType;
-    const Kernel kernel = checkedKernel(options);
-    const double h = axisAlignedVoxelSize(input.transform(), "Cartesian input");
-    const double scale = bccScale(options, h);
-    const BccPlan plan = planResampleToBcc(input, options, kernel, scale);
+    const TreeT& in = input.tree();
+    // The plan needs only the clip box; the values' pass waits until the plan fits.
+    BccLeafResampler<TreeT> resampler(options, input.transform(), in.background(), boxOnlySummary(input));
+    const BccPlan plan = planResampleToBcc(input, resampler);
     checkAllocation(plan.peakBytes,
         "resampling " + gridText(input.getName(), input.evalActiveVoxelBoundingBox(), "voxels") +
             " to BCC");
-    const TreeT& in = input.tree();
 
-    BccGrid<TreeT> out(scale * h, input.transform().indexToWorld(Vec3d(0.0)), in.background());
+    BccGrid<TreeT> out(resampler.scale() * resampler.voxelSize(), input.transform().indexToWorld(Vec3d(0.0)),
+        in.background());
     if (!input.getName().empty()) out.setName(input.getName());
 
     Progress progress(options.interrupter, "resampling to BCC");
-    const InputStats<TreeT> stats = activeValueStats(in, options.threaded);
-    if (!stats.any) return out;
-    const double bg = double(in.background());
-    const bool integral = stats.allInteger && bg == std::floor(bg);
-    const Rounding rounding = roundingFor(options, integral, stats.min, stats.max);
+    const ResampleInputSummary whole = summarizeResampleInput(in, options.threaded);
+    if (!whole.any) return out;
+    resampler = BccLeafResampler<TreeT>(options, input.transform(), in.background(), whole);
 
     for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
         const size_t li = l == Lattice::Primary ? 0 : 1;
-        const double outOffset = li ? 0.5 : 0.0;
-        const CoordBBox* clip = options.clipToBox ? &plan.clip[li] : nullptr;
         const std::vector<Coord>& origins = plan.origins[li];
         if (origins.empty()) continue;
-        std::array<AxisTable, 3> tables;
-        for (int a = 0; a < 3; ++a) {
-            const auto span = leafSpan(origins, a);
-            tables[a] = makeAxisTable(span.first, span.second, scale, outOffset, 0.0, kernel);
-        }
-        const std::array<const AxisTable*, 3> t{&tables[0], &tables[1], &tables[2]};
         progress.beginStage(li ? 0.5 : 0.05, li ? 0.95 : 0.5, origins.size());
-        OutputLeaves<LeafT> leaves(origins.size());
-        forEachIndex(origins.size(), options.threaded, [&](const tbb::blocked_range<size_t>& r) {
-            openvdb::tree::ValueAccessor<const TreeT> acc(in);
-            Scratch<ValueT> scratch;
-            LeafAccum accum;
-            for (size_t i = r.begin(); i != r.end(); ++i) {
-                accum.reset();
-                accumulateSeparable(acc, t, origins[i], 1.0, accum, scratch);
-                leaves[i].reset(makeLeaf<LeafT>(origins[i], accum, clip, rounding, in.background()));
-            }
-            progress.advance(r.size());
-        });
+        OutputLeaves<LeafT> leaves;
+        resampler.makeLeaves(in, l, origins, leaves, &progress);
         insertLeaves(out.grid(l).tree(), leaves);
     }
     progress.beginStage(0.95, 1.0, 1);
