@@ -4,14 +4,18 @@
 #include <bccvdb/core/MemoryBudget.h>
 #include <bccvdb/core/TreeMemory.h>
 #include <bccvdb/io/AtomicFile.h>
+#include <bccvdb/io/BccVdbLeafWriter.h>
 #include <bccvdb/io/VdbSlabReader.h>
 
 #include "PosixFile.h"
 #include "VdbFileCheck.h"
 
 #include <openvdb/io/Archive.h>
+#include <openvdb/io/Compression.h>
+#include <openvdb/io/DelayedLoadMetadata.h>
 #include <openvdb/io/GridDescriptor.h>
 #include <openvdb/io/io.h>
+#include <openvdb/tools/SignedFloodFill.h>
 
 #include <algorithm>
 #include <optional>
@@ -22,6 +26,7 @@
 #include <fstream>
 #include <functional>
 #include <ios>
+#include <map>
 #include <memory>
 #include <sstream>
 #include <system_error>
@@ -959,5 +964,411 @@ BccFloatGrid VdbSlabReader::readSlab(const Volume& v, int xmin, int xmax) const
     VdbContents contents = pairGrids(grids, gridsAt, meta, mPath);
     return std::move(const_cast<BccFloatGrid&>(contents.bccVolume(v.name)));
 }
+
+} // namespace bccvdb
+
+// ---------------------------------------------------------------------------------------------
+// BccVdbLeafWriter (BccVdbLeafWriter.h)
+
+namespace bccvdb {
+
+namespace {
+
+/// @brief Archive::write() and Archive::writeGrid() of OpenVDB 10 for grids whose leaves' values
+/// are not in their trees: the same header, descriptors, offsets, compression flags, metadata
+/// and topology, and the values' bytes from @a buffers.
+class SpooledArchive : public openvdb::io::Archive
+{
+public:
+    /// The flags writeGrid() compresses @a grid's values with (Archive::setGridCompression).
+    std::uint32_t gridCompression(const openvdb::GridBase& grid) const
+    {
+        std::ostringstream scratch;
+        setGridCompression(scratch, grid);
+        return openvdb::io::getDataCompression(scratch);
+    }
+    std::uint32_t archiveCompression() const { return compression(); }
+
+    /// @param grids      to write (their trees' topology)
+    /// @param metaGrids  per grid, a shallow copy holding the metadata to write (statistics and
+    ///                   delayed-load metadata included, as writeGrid() would add them)
+    /// @param buffers    writes grid @a i's leaves' values, in the order of its tree's leaves
+    void writeTo(std::ostream& os, const openvdb::GridCPtrVec& grids, const openvdb::GridCPtrVec& metaGrids,
+        const openvdb::MetaMap& fileMeta, const std::function<void(std::ostream&, size_t)>& buffers) const
+    {
+        namespace io = openvdb::io;
+        io::StreamMetadata::Ptr fileStream = io::getStreamMetadataPtr(os);
+        if (!fileStream) {
+            fileStream.reset(new io::StreamMetadata);
+            io::setStreamMetadataPtr(os, fileStream, /*transfer=*/false);
+        }
+        io::setDataCompression(os, compression());
+        io::setWriteGridStatsMetadata(os, isGridStatsMetadataEnabled());
+        writeHeader(os, /*seekable=*/true);
+        fileMeta.writeMeta(os);
+        const std::int32_t count = std::int32_t(grids.size());
+        os.write(reinterpret_cast<const char*>(&count), sizeof(count));
+        for (size_t i = 0; i < grids.size(); ++i) {
+            const openvdb::GridBase& grid = *grids[i];
+            // Per grid, a copy of the file's stream metadata (as writeGrid()).
+            io::StreamMetadata::Ptr gridStream(new io::StreamMetadata(*fileStream));
+            gridStream->setHalfFloat(grid.saveFloatAsHalf());
+            gridStream->gridMetadata() = static_cast<const openvdb::MetaMap&>(grid);
+            io::setStreamMetadataPtr(os, gridStream, /*transfer=*/false);
+            // Names are unique here (name.primary, name.secondary): no suffix to add.
+            io::GridDescriptor gd(grid.getName(), grid.type(), grid.saveFloatAsHalf());
+            gd.writeHeader(os);
+            const std::int64_t offsetPos = std::int64_t(os.tellp());
+            gd.writeStreamPos(os);
+            gd.setGridPos(os.tellp());
+            setGridCompression(os, grid);
+            metaGrids[i]->writeMeta(os);
+            grid.writeTransform(os);
+            grid.writeTopology(os);
+            gd.setBlockPos(os.tellp());
+            buffers(os, i);
+            gd.setEndPos(os.tellp());
+            os.seekp(offsetPos, std::ios_base::beg);
+            gd.writeStreamPos(os);
+            gd.seekToEnd(os);
+            io::setStreamMetadataPtr(os, fileStream, /*transfer=*/false);
+            io::setDataCompression(os, compression());
+        }
+    }
+};
+
+/// @brief OpenVDB's SignedFloodFillOp (tools/SignedFloodFill.h, OpenVDB 10) above the leaves,
+/// bottom-up: lower nodes, upper nodes, root. It reads each leaf's first and last values from
+/// @a leafValue instead of the leaf, whose values are not in memory; a test compares the result
+/// with tools::signedFloodFill() of the whole tree.
+template <typename TreeT, typename LeafValueT> struct TileSignFill {
+    using ValueT = typename TreeT::ValueType;
+    using LeafT = typename TreeT::LeafNodeType;
+    using RootT = typename TreeT::RootNodeType;
+    using UpperT = typename RootT::ChildNodeType;
+    using LowerT = typename UpperT::ChildNodeType;
+
+    const LeafValueT& leafValue; // (leaf, last) -> the leaf's first or last value
+    ValueT outside, inside;
+
+    template <typename NodeT> ValueT end(const NodeT& node, bool last) const
+    {
+        if constexpr (std::is_same_v<NodeT, LeafT>) {
+            return leafValue(node, last);
+        } else {
+            const openvdb::Index i = last ? NodeT::NUM_VALUES - 1 : 0;
+            if (node.isChildMaskOn(i)) return end(*node.getTable()[i].getChild(), last);
+            return node.getTable()[i].getValue();
+        }
+    }
+
+    template <typename NodeT> void fill(NodeT& node) const
+    {
+        const typename NodeT::NodeMaskType& childMask = node.getChildMask();
+        auto* table = const_cast<typename NodeT::UnionType*>(node.getTable());
+        const openvdb::Index first = childMask.findFirstOn();
+        if (first < NodeT::NUM_VALUES) {
+            bool xInside = end(*table[first].getChild(), false) < 0, yInside = xInside, zInside = xInside;
+            for (openvdb::Index x = 0; x != (1 << NodeT::LOG2DIM); ++x) {
+                const openvdb::Index x00 = x << (2 * NodeT::LOG2DIM);
+                if (childMask.isOn(x00)) xInside = end(*table[x00].getChild(), true) < 0;
+                yInside = xInside;
+                for (openvdb::Index y = 0; y != (1 << NodeT::LOG2DIM); ++y) {
+                    const openvdb::Index xy0 = x00 + (y << NodeT::LOG2DIM);
+                    if (childMask.isOn(xy0)) yInside = end(*table[xy0].getChild(), true) < 0;
+                    zInside = yInside;
+                    for (openvdb::Index z = 0; z != (1 << NodeT::LOG2DIM); ++z) {
+                        const openvdb::Index xyz = xy0 + z;
+                        if (childMask.isOn(xyz)) {
+                            zInside = end(*table[xyz].getChild(), true) < 0;
+                        } else {
+                            table[xyz].setValue(zInside ? inside : outside);
+                        }
+                    }
+                }
+            }
+        } else {
+            const ValueT v = table[0].getValue() < 0 ? inside : outside;
+            for (openvdb::Index i = 0; i < NodeT::NUM_VALUES; ++i) table[i].setValue(v);
+        }
+    }
+
+    void operator()(TreeT& tree) const
+    {
+        std::vector<LowerT*> lowers;
+        tree.getNodes(lowers);
+        for (LowerT* n : lowers) fill(*n);
+        std::vector<UpperT*> uppers;
+        tree.getNodes(uppers);
+        for (UpperT* n : uppers) fill(*n);
+        RootT& root = tree.root();
+        std::map<openvdb::Coord, const UpperT*> children;
+        for (auto it = root.cbeginChildOn(); it; ++it) children.emplace(it.getCoord(), &*it);
+        const int dim = int(UpperT::DIM);
+        if (!children.empty()) {
+            // Tiles inside between two children on one z-scanline, as the op's root step.
+            for (auto a = children.begin(), b = std::next(a); b != children.end(); ++a, ++b) {
+                const openvdb::Coord d = b->first - a->first;
+                if (d[0] != 0 || d[1] != 0 || d[2] == dim) continue;
+                if (!(end(*a->second, true) < 0) || !(end(*b->second, false) < 0)) continue;
+                for (openvdb::Coord c = a->first + openvdb::Coord(0, 0, dim); c[2] != b->first[2]; c[2] += dim) {
+                    root.addTile(c, inside, false);
+                }
+            }
+            root.setBackground(outside, /*updateChildNodes=*/false);
+        }
+    }
+};
+
+/// The file descriptor of a spool read back, closed on every path.
+struct SpoolReader {
+    int fd = -1;
+    std::string path;
+    explicit SpoolReader(const std::string& p) : fd(::open(p.c_str(), O_RDONLY | O_CLOEXEC)), path(p)
+    {
+        if (fd < 0) OPENVDB_THROW(openvdb::IoError, "cannot read back the spool '" << p << "': " << errorText(errno));
+    }
+    ~SpoolReader() { ::close(fd); }
+    void read(std::uint64_t offset, std::uint32_t bytes, std::string& out) const
+    {
+        out.resize(bytes);
+        size_t done = 0;
+        while (done < bytes) {
+            const ssize_t n = ::pread(fd, out.data() + done, bytes - done, off_t(offset + done));
+            if (n < 0 && errno == EINTR) continue;
+            if (n <= 0) {
+                OPENVDB_THROW(openvdb::IoError,
+                    "cannot read back the spool '" << path << "': " << (n < 0 ? errorText(errno) : "it is short"));
+            }
+            done += size_t(n);
+        }
+    }
+};
+
+} // namespace
+
+template <typename TreeT> struct BccVdbLeafWriter<TreeT>::Impl {
+    using MaskT = typename LeafT::NodeMaskType;
+    /// One leaf in the spool: where its bytes are, and what the file's metadata and the tiles'
+    /// fill need of its values.
+    struct Record {
+        openvdb::Coord origin;
+        std::uint64_t offset = 0;
+        std::uint32_t bytes = 0;
+        std::int8_t maskMetadata = 0;
+        std::int64_t compressedBytes = 0;
+        ValueT first{}, last{};
+        bool operator<(const Record& o) const { return origin < o.origin; }
+    };
+
+    std::string path;
+    std::vector<std::string> inputs;
+    std::optional<BccGrid<TreeT>> volume;
+    bool fill = false;
+    ValueT outside{}, inside{};
+    SpooledArchive archive;
+    std::uint32_t gridCompression[2] = {0, 0};
+    std::vector<Record> records[2];
+    std::unique_ptr<AtomicFile> spool;
+    std::uint64_t spoolBytes = 0;
+    std::ostringstream buffer;
+
+    const Record& record(int l, const openvdb::Coord& origin) const
+    {
+        const std::vector<Record>& r = records[l];
+        Record key;
+        key.origin = origin;
+        const auto it = std::lower_bound(r.begin(), r.end(), key);
+        if (it == r.end() || it->origin != origin) {
+            OPENVDB_THROW(openvdb::ValueError, "BccVdbLeafWriter: a leaf of the tree has no spool record");
+        }
+        return *it;
+    }
+};
+
+template <typename TreeT>
+BccVdbLeafWriter<TreeT>::BccVdbLeafWriter(const std::string& path, const BccGrid<TreeT>& description,
+    bool signedFloodFill, const std::vector<std::string>& inputs)
+    : mImpl(new Impl)
+{
+    openvdb::initialize();
+    Impl& m = *mImpl;
+    m.path = path;
+    m.inputs = inputs;
+    for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
+        if (description.grid(l).tree().leafCount() != 0) {
+            OPENVDB_THROW(openvdb::ValueError, "BccVdbLeafWriter: the description of '" << description.name()
+                                                                                      << "' already has leaves");
+        }
+    }
+    m.volume.emplace(description.primary().deepCopy(), description.secondary().deepCopy());
+    m.volume->setName(description.name());
+    m.fill = signedFloodFill;
+    m.outside = ValueT(openvdb::math::Abs(description.primary().background()));
+    m.inside = ValueT(openvdb::math::negative(m.outside));
+    for (int l = 0; l < 2; ++l) m.gridCompression[l] = m.archive.gridCompression(m.volume->grid(Lattice(l)));
+    // Both files are refused here, before any work, if they cannot be made (or the target is an
+    // input); the spool is never committed, so its temporary goes when the writer does.
+    AtomicFile::checkNotAnInput(path, inputs);
+    m.spool.reset(new AtomicFile(path + ".leaves", inputs));
+}
+
+template <typename TreeT> BccVdbLeafWriter<TreeT>::~BccVdbLeafWriter() = default;
+
+template <typename TreeT> std::uint64_t BccVdbLeafWriter<TreeT>::leaves() const
+{
+    return mImpl->records[0].size() + mImpl->records[1].size();
+}
+
+template <typename TreeT> std::uint64_t BccVdbLeafWriter<TreeT>::heldBytes() const
+{
+    std::uint64_t bytes = 0;
+    for (int l = 0; l < 2; ++l) {
+        bytes += mImpl->volume->grid(Lattice(l)).tree().memUsage();
+        bytes += mImpl->records[l].capacity() * sizeof(typename Impl::Record);
+    }
+    return bytes;
+}
+
+template <typename TreeT> std::uint64_t BccVdbLeafWriter<TreeT>::spoolBytes() const { return mImpl->spoolBytes; }
+
+template <typename TreeT> void BccVdbLeafWriter<TreeT>::add(Lattice l, std::unique_ptr<LeafT> leaf)
+{
+    namespace io = openvdb::io;
+    using MaskT = typename Impl::MaskT;
+    Impl& m = *mImpl;
+    if (!leaf) OPENVDB_THROW(openvdb::ValueError, "BccVdbLeafWriter: a null leaf");
+    TreeT& tree = m.volume->grid(l).tree();
+    if (tree.probeConstLeaf(leaf->origin())) {
+        OPENVDB_THROW(openvdb::ValueError, "BccVdbLeafWriter: the leaf at " << leaf->origin() << " of the "
+                                                                        << latticeName(l) << " lattice came twice");
+    }
+    if (m.fill) openvdb::tools::SignedFloodFillOp<TreeT>(m.outside, m.inside)(*leaf);
+    const ValueT background = tree.background();
+    const bool toHalf = m.volume->grid(l).saveFloatAsHalf();
+    typename Impl::Record r;
+    r.origin = leaf->origin();
+    r.first = leaf->getFirstValue();
+    r.last = leaf->getLastValue();
+    // What Archive::writeGrid() records for delayed loading (populateDelayedLoadMetadata), with
+    // the archive's flags as it uses them.
+    const ValueT* values = leaf->buffer().data();
+    const io::MaskCompress<ValueT, MaskT> mask(leaf->valueMask(), MaskT(), values, background);
+    r.maskMetadata = std::int8_t(mask.metadata);
+    const std::uint32_t c = m.archive.archiveCompression();
+    if (c & (io::COMPRESS_BLOSC | io::COMPRESS_ZIP)) {
+        r.compressedBytes = std::int64_t(io::writeCompressedValuesSize(
+                                values, LeafT::SIZE, leaf->valueMask(), mask.metadata, toHalf, c)) + 8;
+    }
+    // The bytes LeafNode::writeBuffers() writes in the file, with the grid's flags and background.
+    m.buffer.str(std::string());
+    m.buffer.clear();
+    io::setDataCompression(m.buffer, m.gridCompression[l == Lattice::Primary ? 0 : 1]);
+    io::setGridBackgroundValuePtr(m.buffer, &background);
+    leaf->writeBuffers(m.buffer, toHalf);
+    const std::string bytes = m.buffer.str();
+    m.spool->write(bytes);
+    r.offset = m.spoolBytes;
+    r.bytes = std::uint32_t(bytes.size());
+    m.spoolBytes += bytes.size();
+    // The tree keeps the leaf without its values.
+    typename LeafT::Buffer none(openvdb::PartialCreate(), background);
+    leaf->swap(none);
+    m.records[l == Lattice::Primary ? 0 : 1].push_back(r);
+    tree.addLeaf(leaf.release());
+}
+
+template <typename TreeT> void BccVdbLeafWriter<TreeT>::finish(Interrupter* interrupter)
+{
+    Impl& m = *mImpl;
+    const std::string what = "writing " + m.path;
+    Progress progress(interrupter, what.c_str());
+    progress.beginStage(0.0, 1.0, leaves() + 1);
+    for (int l = 0; l < 2; ++l) std::sort(m.records[l].begin(), m.records[l].end());
+    if (m.fill) {
+        for (int l = 0; l < 2; ++l) {
+            const auto leafValue = [&](const LeafT& leaf, bool last) {
+                const typename Impl::Record& r = m.record(l, leaf.origin());
+                return last ? r.last : r.first;
+            };
+            TileSignFill<TreeT, decltype(leafValue)>{leafValue, m.outside, m.inside}(m.volume->grid(Lattice(l)).tree());
+        }
+    }
+    m.spool->flush();
+    const SpoolReader spool(m.spool->tempPath());
+
+    openvdb::GridCPtrVec grids, metaGrids;
+    std::vector<std::string> names;
+    addPair(*m.volume, m.path, names, grids);
+    for (size_t i = 0; i < grids.size(); ++i) {
+        // The metadata writeGrid() adds: delayed-load metadata (per leaf, in the tree's order)
+        // and the statistics, with the memory the grid takes once its values are read.
+        const int l = int(i);
+        const TreeT& tree = m.volume->grid(Lattice(l)).tree();
+        const openvdb::GridBase::Ptr meta = openvdb::ConstPtrCast<openvdb::GridBase>(grids[i]->copyGrid());
+        openvdb::io::DelayedLoadMetadata delayed;
+        const size_t n = size_t(tree.leafCount());
+        if (n > 0) {
+            delayed.resizeMask(n);
+            const bool sized = m.archive.archiveCompression() & (openvdb::io::COMPRESS_BLOSC | openvdb::io::COMPRESS_ZIP);
+            if (sized) delayed.resizeCompressedSize(n);
+            size_t idx = 0;
+            for (auto it = tree.cbeginLeaf(); it; ++it, ++idx) {
+                const typename Impl::Record& r = m.record(l, it->origin());
+                delayed.setMask(idx, r.maskMetadata);
+                if (sized) delayed.setCompressedSize(idx, r.compressedBytes);
+            }
+        }
+        meta->insertMeta(openvdb::GridBase::META_FILE_DELAYED_LOAD, delayed);
+        const openvdb::CoordBBox bbox = grids[i]->evalActiveVoxelBoundingBox();
+        meta->insertMeta(openvdb::GridBase::META_FILE_BBOX_MIN, openvdb::Vec3IMetadata(bbox.min().asVec3i()));
+        meta->insertMeta(openvdb::GridBase::META_FILE_BBOX_MAX, openvdb::Vec3IMetadata(bbox.max().asVec3i()));
+        meta->insertMeta(openvdb::GridBase::META_FILE_MEM_BYTES,
+            openvdb::Int64Metadata(std::int64_t(grids[i]->memUsage() + n * LeafT::SIZE * sizeof(ValueT))));
+        meta->insertMeta(openvdb::GridBase::META_FILE_VOXEL_COUNT,
+            openvdb::Int64Metadata(std::int64_t(grids[i]->activeVoxelCount())));
+        meta->insertMeta(openvdb::GridBase::META_FILE_COMPRESSION,
+            openvdb::StringMetadata(openvdb::io::compressionToString(m.gridCompression[l])));
+        metaGrids.push_back(meta);
+    }
+
+    AtomicFile file(m.path, m.inputs);
+    try {
+        std::ofstream os(file.tempPath(), std::ios::out | std::ios::binary | std::ios::trunc);
+        if (!os) {
+            const int err = errno;
+            OPENVDB_THROW(openvdb::IoError, "cannot write '" << m.path << "': cannot open '" << file.tempPath()
+                                                             << "': " << errorText(err));
+        }
+        os.exceptions(std::ios::failbit | std::ios::badbit);
+        std::string bytes;
+        m.archive.writeTo(os, grids, metaGrids, openvdb::MetaMap(), [&](std::ostream& out, size_t i) {
+            const int l = int(i);
+            for (auto it = m.volume->grid(Lattice(l)).tree().cbeginLeaf(); it; ++it) {
+                const typename Impl::Record& r = m.record(l, it->origin());
+                spool.read(r.offset, r.bytes, bytes);
+                out.write(bytes.data(), std::streamsize(bytes.size()));
+                progress.advance();
+            }
+        });
+        os.flush();
+        os.close();
+        progress.finish();
+    } catch (const std::ios_base::failure&) {
+        const int err = errno;
+        OPENVDB_THROW(openvdb::IoError, "cannot write '" << m.path << "': writing '" << file.tempPath()
+                                                         << "' failed: " << (err ? errorText(err) : "I/O error"));
+    } catch (const openvdb::IoError&) {
+        throw;
+    } catch (const InterruptedError&) {
+        throw;
+    } catch (const openvdb::Exception& e) {
+        OPENVDB_THROW(openvdb::IoError, "cannot write '" << m.path << "': " << oneLine(e.what()));
+    }
+    file.commit();
+}
+
+template class BccVdbLeafWriter<openvdb::FloatTree>;
+template class BccVdbLeafWriter<openvdb::DoubleTree>;
 
 } // namespace bccvdb
