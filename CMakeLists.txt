@@ -61,7 +61,8 @@ endif()
 #   analysis  mesh topology and error, OpenVDB's volumeToMesh, the measurement harness (core)
 #   experiment the paper's tables and the Section 8 report            (all of the above)
 #   render    pictures of meshes (Embree), PNG files, captioned figures (core, io)
-#   outofcore volumes larger than memory: .vdb file to PLY, slab by slab (core, io, extract)
+#   outofcore volumes larger than memory: .vdb file to PLY and Cartesian .vdb to BCC .vdb, slab by
+#             slab (core, io, extract, resample)
 #
 # A layer compiles against a staged include folder that holds its own headers and, through its
 # dependencies, theirs, and nothing else: an include of a higher layer fails to build (the
@@ -102,7 +103,7 @@ bccvdb_add_layer(extract bccvdb_core)
 bccvdb_add_layer(analysis bccvdb_core)
 bccvdb_add_layer(render bccvdb_core bccvdb_io embree PNG::PNG Freetype::Freetype)
 bccvdb_add_layer(experiment bccvdb_io bccvdb_resample bccvdb_extract bccvdb_analysis)
-bccvdb_add_layer(outofcore bccvdb_io bccvdb_extract)
+bccvdb_add_layer(outofcore bccvdb_io bccvdb_extract bccvdb_resample)
 # libbccvdb.so: the objects of every layer (linked directly, an object library's objects go into
 # this target only), the layers' own dependencies (Embree, libpng, ...) private to it. Inside
 # this build, targets that link bccvdb also see each layer's usage requirements, as when bccvdb

@@ -10,7 +10,6 @@
 
 #include <gtest/gtest.h>
 
-#include <openvdb/io/File.h>
 #include <openvdb/tools/SignedFloodFill.h>
 
 #include <algorithm>
@@ -20,39 +19,6 @@ using namespace bccvdb;
 using namespace bccvdb::testutil;
 
 namespace {
-
-/// Every grid of @a a's file is in @a b's, with the same metadata (values as text), background,
-/// topology and every value and state, tiles included.
-template <typename GridT> void expectSameFiles(const std::string& a, const std::string& b)
-{
-    openvdb::io::File fa(a), fb(b);
-    fa.open(false);
-    fb.open(false);
-    const openvdb::GridPtrVecPtr ga = fa.getGrids(), gb = fb.getGrids();
-    ASSERT_EQ(ga->size(), gb->size());
-    for (size_t i = 0; i < ga->size(); ++i) {
-        const auto x = openvdb::gridPtrCast<GridT>((*ga)[i]);
-        const auto y = openvdb::gridPtrCast<GridT>((*gb)[i]);
-        ASSERT_TRUE(x && y) << i;
-        EXPECT_EQ(x->getName(), y->getName());
-        for (auto m = x->beginMeta(); m != x->endMeta(); ++m) {
-            const openvdb::Metadata::Ptr other = (*y)[m->first];
-            ASSERT_TRUE(other) << x->getName() << " lacks " << m->first;
-            EXPECT_EQ(m->second->str(), other->str()) << x->getName() << " " << m->first;
-        }
-        EXPECT_EQ(x->metaCount(), y->metaCount()) << x->getName();
-        EXPECT_EQ(x->transform(), y->transform());
-        EXPECT_EQ(x->background(), y->background());
-        EXPECT_TRUE(x->tree().hasSameTopology(y->tree())) << x->getName();
-        EXPECT_EQ(x->tree().leafCount(), y->tree().leafCount());
-        size_t values = 0, differ = 0;
-        for (auto it = x->tree().cbeginValueAll(); it; ++it, ++values) {
-            if (y->tree().getValue(it.getCoord()) != *it || y->tree().isValueOn(it.getCoord()) != it.isValueOn()) ++differ;
-        }
-        EXPECT_EQ(differ, 0u) << x->getName() << ": of " << values << " values and tiles";
-        EXPECT_GT(values, 0u);
-    }
-}
 
 /// @a v with each leaf's inactive values set to the background and no tiles: what a resampler
 /// hands over before the fill.
@@ -102,7 +68,7 @@ TEST(BccVdbLeafWriter, LevelSetReadsBackAsTheFilledVolume)
     signedFloodFill(reference);
     writeVdb(dir.file("whole.vdb"), std::vector<BccFloatGrid>{reference});
     writeLeafByLeaf(raw, dir.file("leaves.vdb"), /*fill=*/true, 7);
-    expectSameFiles<openvdb::FloatGrid>(dir.file("whole.vdb"), dir.file("leaves.vdb"));
+    expectSameVdbFiles<openvdb::FloatGrid>(dir.file("whole.vdb"), dir.file("leaves.vdb"));
     // bccvdb's reader pairs it as the volume.
     const BccFloatGrid back = readBccVolume(dir.file("leaves.vdb"), "sphere");
     EXPECT_EQ(back.primary().activeVoxelCount(), reference.primary().activeVoxelCount());
@@ -121,7 +87,7 @@ TEST(BccVdbLeafWriter, FogAndDoubleVolumesAsWritten)
     const BccFloatGrid raw = unfilled(fog);
     writeVdb(dir.file("fog_whole.vdb"), std::vector<BccFloatGrid>{raw});
     writeLeafByLeaf(raw, dir.file("fog_leaves.vdb"), /*fill=*/false, 3);
-    expectSameFiles<openvdb::FloatGrid>(dir.file("fog_whole.vdb"), dir.file("fog_leaves.vdb"));
+    expectSameVdbFiles<openvdb::FloatGrid>(dir.file("fog_whole.vdb"), dir.file("fog_leaves.vdb"));
 
     BccDoubleGrid d = createBccLevelSetSphere<openvdb::DoubleTree>(15.0, openvdb::Vec3d(0.25), 0.5);
     const BccDoubleGrid rawD = unfilled(d);
@@ -131,7 +97,7 @@ TEST(BccVdbLeafWriter, FogAndDoubleVolumesAsWritten)
     out.bccDouble.push_back(&refD);
     writeVdb(dir.file("d_whole.vdb"), out);
     writeLeafByLeaf(rawD, dir.file("d_leaves.vdb"), /*fill=*/true, 11);
-    expectSameFiles<openvdb::DoubleGrid>(dir.file("d_whole.vdb"), dir.file("d_leaves.vdb"));
+    expectSameVdbFiles<openvdb::DoubleGrid>(dir.file("d_whole.vdb"), dir.file("d_leaves.vdb"));
 }
 
 TEST(BccVdbLeafWriter, RefusesWhatItCannotWrite)

@@ -1,11 +1,13 @@
 // TestUtil.h: helpers the tests share: temporary folders, whole-file text I/O, checks on
-// exception messages (and on refused .vdb files), and the list of BCC methods.
+// exception messages (and on refused .vdb files), two .vdb files compared grid by grid, and the
+// list of BCC methods.
 #pragma once
 
 #include <bccvdb/core/Method.h>
 #include <bccvdb/extract/Extract.h>
 #include <bccvdb/io/VdbIO.h>
 
+#include <openvdb/io/File.h>
 #include <openvdb/openvdb.h>
 
 #include <gtest/gtest.h>
@@ -54,6 +56,39 @@ inline const std::vector<Method>& bccMethods()
         return out;
     }();
     return methods;
+}
+
+/// Every grid of @a a's file is in @a b's, with the same metadata (values as text), background,
+/// topology and every value and state, tiles included.
+template <typename GridT> void expectSameVdbFiles(const std::string& a, const std::string& b)
+{
+    openvdb::io::File fa(a), fb(b);
+    fa.open(false);
+    fb.open(false);
+    const openvdb::GridPtrVecPtr ga = fa.getGrids(), gb = fb.getGrids();
+    ASSERT_EQ(ga->size(), gb->size());
+    for (size_t i = 0; i < ga->size(); ++i) {
+        const auto x = openvdb::gridPtrCast<GridT>((*ga)[i]);
+        const auto y = openvdb::gridPtrCast<GridT>((*gb)[i]);
+        ASSERT_TRUE(x && y) << i;
+        EXPECT_EQ(x->getName(), y->getName());
+        for (auto m = x->beginMeta(); m != x->endMeta(); ++m) {
+            const openvdb::Metadata::Ptr other = (*y)[m->first];
+            ASSERT_TRUE(other) << x->getName() << " lacks " << m->first;
+            EXPECT_EQ(m->second->str(), other->str()) << x->getName() << " " << m->first;
+        }
+        EXPECT_EQ(x->metaCount(), y->metaCount()) << x->getName();
+        EXPECT_EQ(x->transform(), y->transform());
+        EXPECT_EQ(x->background(), y->background());
+        EXPECT_TRUE(x->tree().hasSameTopology(y->tree())) << x->getName();
+        EXPECT_EQ(x->tree().leafCount(), y->tree().leafCount());
+        size_t values = 0, differ = 0;
+        for (auto it = x->tree().cbeginValueAll(); it; ++it, ++values) {
+            if (y->tree().getValue(it.getCoord()) != *it || y->tree().isValueOn(it.getCoord()) != it.isValueOn()) ++differ;
+        }
+        EXPECT_EQ(differ, 0u) << x->getName() << ": of " << values << " values and tiles";
+        EXPECT_GT(values, 0u);
+    }
 }
 
 /// A fresh folder under the system's temporary folder, removed with everything in it.

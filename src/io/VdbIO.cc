@@ -740,7 +740,45 @@ struct SerialReader {
     }
 };
 constexpr std::uint64_t kSerialTag = 0x626363766462534cull; // "bccvdbSL", and a version below
-constexpr std::uint32_t kSerialVersion = 1;
+constexpr std::uint32_t kSerialVersion = 2;
+
+void putTransform(SerialWriter& w, const openvdb::math::Transform& transform)
+{
+    std::ostringstream t;
+    transform.write(t);
+    w.text(t.str());
+}
+
+openvdb::math::Transform::ConstPtr getTransform(SerialReader& r)
+{
+    std::istringstream t(r.text());
+    openvdb::io::setCurrentVersion(t); // the map as this OpenVDB writes it
+    auto transform = std::make_shared<openvdb::math::Transform>();
+    transform->read(t);
+    if (!t) SerialReader::bad();
+    return transform;
+}
+
+void putColumns(SerialWriter& w, const std::vector<std::pair<int, std::uint64_t>>& columns)
+{
+    w.put(std::uint64_t(columns.size()));
+    for (const auto& c : columns) {
+        w.put(std::int32_t(c.first));
+        w.put(c.second);
+    }
+}
+
+std::vector<std::pair<int, std::uint64_t>> getColumns(SerialReader& r, size_t most)
+{
+    const std::uint64_t n = r.get<std::uint64_t>();
+    if (n > most) SerialReader::bad();
+    std::vector<std::pair<int, std::uint64_t>> columns;
+    for (std::uint64_t c = 0; c < n; ++c) {
+        const int x = r.get<std::int32_t>();
+        columns.emplace_back(x, r.get<std::uint64_t>());
+    }
+    return columns;
+}
 
 } // namespace
 
@@ -751,22 +789,27 @@ std::string VdbSlabReader::serialize() const
     w.put(kSerialVersion);
     w.text(mPath);
     w.put(mIdentity);
-    w.put(std::uint64_t(mCartesianGrids));
+    w.put(std::uint64_t(mCartesian.size()));
+    for (const CartesianGrid& g : mCartesian) {
+        w.text(g.name);
+        w.put(std::int32_t(g.gridClass));
+        w.text(g.valueType);
+        putTransform(w, *g.transform);
+        w.put(g.bounds);
+        putColumns(w, g.leafColumns);
+        w.put(g.nodes);
+        w.put(g.wholeBytes);
+        w.put(std::uint64_t(g.gridIndex));
+    }
     w.put(std::uint64_t(mVolumes.size()));
     for (const Volume& v : mVolumes) {
         w.text(v.name);
         w.put(std::int32_t(v.gridClass));
         w.put(std::uint8_t(v.isDouble));
-        std::ostringstream t;
-        v.transform->write(t);
-        w.text(t.str());
+        putTransform(w, *v.transform);
         for (int l = 0; l < 2; ++l) {
             w.put(v.bounds[l]);
-            w.put(std::uint64_t(v.leafColumns[l].size()));
-            for (const auto& c : v.leafColumns[l]) {
-                w.put(std::int32_t(c.first));
-                w.put(c.second);
-            }
+            putColumns(w, v.leafColumns[l]);
             w.put(v.nodes[l]);
             w.put(std::uint64_t(v.gridIndex[l]));
         }
@@ -783,7 +826,21 @@ VdbSlabReader VdbSlabReader::deserialize(const std::string& bytes)
     out.mCompareDevice = false;
     out.mPath = r.text();
     out.mIdentity = r.get<FileIdentity>();
-    out.mCartesianGrids = size_t(r.get<std::uint64_t>());
+    const std::uint64_t grids = r.get<std::uint64_t>();
+    if (grids > bytes.size()) SerialReader::bad();
+    for (std::uint64_t i = 0; i < grids; ++i) {
+        CartesianGrid g;
+        g.name = r.text();
+        g.gridClass = openvdb::GridClass(r.get<std::int32_t>());
+        g.valueType = r.text();
+        g.transform = getTransform(r);
+        g.bounds = r.get<openvdb::CoordBBox>();
+        g.leafColumns = getColumns(r, bytes.size());
+        g.nodes = r.get<TreeNodeCounts>();
+        g.wholeBytes = r.get<std::uint64_t>();
+        g.gridIndex = size_t(r.get<std::uint64_t>());
+        out.mCartesian.push_back(std::move(g));
+    }
     const std::uint64_t volumes = r.get<std::uint64_t>();
     if (volumes > bytes.size()) SerialReader::bad();
     for (std::uint64_t i = 0; i < volumes; ++i) {
@@ -791,20 +848,10 @@ VdbSlabReader VdbSlabReader::deserialize(const std::string& bytes)
         v.name = r.text();
         v.gridClass = openvdb::GridClass(r.get<std::int32_t>());
         v.isDouble = r.get<std::uint8_t>() != 0;
-        std::istringstream t(r.text());
-        openvdb::io::setCurrentVersion(t); // the map as this OpenVDB writes it
-        auto transform = std::make_shared<openvdb::math::Transform>();
-        transform->read(t);
-        if (!t) SerialReader::bad();
-        v.transform = transform;
+        v.transform = getTransform(r);
         for (int l = 0; l < 2; ++l) {
             v.bounds[l] = r.get<openvdb::CoordBBox>();
-            const std::uint64_t n = r.get<std::uint64_t>();
-            if (n > bytes.size()) SerialReader::bad();
-            for (std::uint64_t c = 0; c < n; ++c) {
-                const int x = r.get<std::int32_t>();
-                v.leafColumns[l].emplace_back(x, r.get<std::uint64_t>());
-            }
+            v.leafColumns[l] = getColumns(r, bytes.size());
             v.nodes[l] = r.get<TreeNodeCounts>();
             v.gridIndex[l] = size_t(r.get<std::uint64_t>());
         }
@@ -815,11 +862,21 @@ VdbSlabReader VdbSlabReader::deserialize(const std::string& bytes)
     return out;
 }
 
-std::uint64_t VdbSlabReader::leavesInColumns(const Volume& v, int lattice, int xmin, int xmax)
+namespace {
+
+/// Leaves in the columns of leaves (origin x >> 3, leaves) that x in [xmin, xmax] meets.
+std::uint64_t leavesInColumnRange(const std::vector<std::pair<int, std::uint64_t>>& columns, int xmin, int xmax)
 {
     std::uint64_t n = 0;
-    for (const auto& c : v.leafColumns[lattice]) n += (c.first >= (xmin >> 3) && c.first <= (xmax >> 3)) ? c.second : 0;
+    for (const auto& c : columns) n += (c.first >= (xmin >> 3) && c.first <= (xmax >> 3)) ? c.second : 0;
     return n;
+}
+
+} // namespace
+
+std::uint64_t VdbSlabReader::leavesInColumns(const Volume& v, int lattice, int xmin, int xmax)
+{
+    return leavesInColumnRange(v.leafColumns[lattice], xmin, xmax);
 }
 
 VdbSlabReader::VdbSlabReader(const std::string& path) : mPath(path)
@@ -862,7 +919,20 @@ VdbSlabReader::VdbSlabReader(const std::string& path) : mPath(path)
     });
     if (trees.size() != grids.size()) readFailed(path, "its grids and trees do not match (instances?)");
     const VdbContents contents = pairGrids(grids, gridsAt, meta, path); // the same refusals as readVdb()
-    mCartesianGrids = contents.cartesian.size();
+    for (size_t i = 0; i < grids.size(); ++i) {
+        if (!grids[i] || roleOf(*grids[i], path, gridsAt[i]).bcc) continue;
+        CartesianGrid g;
+        g.name = grids[i]->getName();
+        g.gridClass = grids[i]->getGridClass();
+        g.valueType = grids[i]->valueType();
+        g.transform = grids[i]->transform().copy();
+        g.bounds = trees[i].bounds;
+        g.leafColumns = trees[i].leafColumns;
+        g.nodes = trees[i].nodes;
+        g.wholeBytes = trees[i].heapBytes;
+        g.gridIndex = i;
+        mCartesian.push_back(std::move(g));
+    }
     for (size_t b = 0; b < contents.bcc.size(); ++b) {
         Volume v;
         v.name = contents.bcc[b].name();
@@ -910,46 +980,82 @@ openvdb::CoordBBox VdbSlabReader::slabBox(int xmin, int xmax)
     return openvdb::CoordBBox(openvdb::Coord(lo, -all, -all), openvdb::Coord(hi, all, all));
 }
 
+namespace {
+
+/// The heap of a clipped read of one tree (VdbSlabReader::slabBytes()): every node as OpenVDB's
+/// readTopology makes it (a leaf without its values), then the values of the leaves in the box
+/// (@a leavesInBox), and with @a floatCopy their float copy.
+template <typename TreeT>
+std::uint64_t clippedTreeBytes(const TreeNodeCounts& n, std::uint64_t leavesInBox, bool floatCopy)
+{
+    using LeafT = typename TreeT::LeafNodeType;
+    const std::uint64_t values = TreeNodeBytes<TreeT>::leaf - sizeof(LeafT);
+    const std::uint64_t node = sizeof(LeafT) + kMallocOverheadBytes;
+    std::uint64_t bytes = treeBytes<TreeT>({0, n.lowers, n.uppers});
+    bytes = saturatingAdd(bytes, saturatingAdd(saturatingMul(n.leaves, node), saturatingMul(leavesInBox, values)));
+    if (floatCopy) bytes = saturatingAdd(bytes, saturatingMul(leavesInBox, TreeNodeBytes<openvdb::FloatTree>::leaf));
+    return bytes;
+}
+
+} // namespace
+
 std::uint64_t VdbSlabReader::slabBytes(const Volume& v, int xmin, int xmax) const
 {
     const openvdb::CoordBBox box = slabBox(xmin, xmax);
     std::uint64_t bytes = 0;
     for (int l = 0; l < 2; ++l) {
-        const TreeNodeCounts& n = v.nodes[l];
         const std::uint64_t kept = leavesInColumns(v, l, box.min().x(), box.max().x());
-        // Every node as OpenVDB's readTopology makes it (a leaf without its values), then the
-        // values of the leaves in the box, and their float copy for a double volume.
-        const std::uint64_t values = v.isDouble ? TreeNodeBytes<openvdb::DoubleTree>::leaf - sizeof(openvdb::DoubleTree::LeafNodeType)
-                                                : TreeNodeBytes<openvdb::FloatTree>::leaf - sizeof(openvdb::FloatTree::LeafNodeType);
-        const std::uint64_t node = v.isDouble ? sizeof(openvdb::DoubleTree::LeafNodeType) + kMallocOverheadBytes
-                                              : sizeof(openvdb::FloatTree::LeafNodeType) + kMallocOverheadBytes;
-        bytes = saturatingAdd(bytes, v.isDouble ? treeBytes<openvdb::DoubleTree>({0, n.lowers, n.uppers})
-                                                : treeBytes<openvdb::FloatTree>({0, n.lowers, n.uppers}));
-        bytes = saturatingAdd(bytes, saturatingAdd(saturatingMul(n.leaves, node), saturatingMul(kept, values)));
-        if (v.isDouble) bytes = saturatingAdd(bytes, saturatingMul(kept, TreeNodeBytes<openvdb::FloatTree>::leaf));
+        bytes = saturatingAdd(bytes, v.isDouble ? clippedTreeBytes<openvdb::DoubleTree>(v.nodes[l], kept, true)
+                                                : clippedTreeBytes<openvdb::FloatTree>(v.nodes[l], kept, false));
     }
     return bytes;
 }
 
-BccFloatGrid VdbSlabReader::readSlab(const Volume& v, int xmin, int xmax) const
+std::uint64_t VdbSlabReader::slabBytes(const CartesianGrid& g, int xmin, int xmax) const
+{
+    const openvdb::CoordBBox box = slabBox(xmin, xmax);
+    const std::uint64_t kept = leavesInColumnRange(g.leafColumns, box.min().x(), box.max().x());
+    if (g.valueType == "double") return clippedTreeBytes<openvdb::DoubleTree>(g.nodes, kept, false);
+    if (g.valueType == "float") return clippedTreeBytes<openvdb::FloatTree>(g.nodes, kept, false);
+    // Integers (as 8-byte values, the larger kind) and their float copy.
+    return clippedTreeBytes<openvdb::Int64Tree>(g.nodes, kept, true);
+}
+
+const VdbSlabReader::CartesianGrid& VdbSlabReader::cartesian(const std::string& name) const
+{
+    for (const CartesianGrid& g : mCartesian) {
+        if ((name.empty() && mCartesian.size() == 1) || g.name == name) return g;
+    }
+    std::ostringstream os;
+    os << "VDB file '" << mPath << "' ";
+    if (mCartesian.empty()) {
+        os << "holds no Cartesian grid";
+    } else {
+        os << (name.empty() ? "holds " + std::to_string(mCartesian.size()) + " Cartesian grids; name one:"
+                            : "holds no Cartesian grid '" + name + "'; it holds");
+        for (size_t i = 0; i < mCartesian.size(); ++i) os << (i ? ", '" : " '") << mCartesian[i].name << "'";
+    }
+    OPENVDB_THROW(openvdb::ValueError, os.str());
+}
+
+openvdb::GridPtrVec VdbSlabReader::readClipped(const std::vector<size_t>& gridIndices, int xmin, int xmax,
+    std::uint64_t bytes, const std::string& what, openvdb::MetaMap& meta, std::vector<std::streamoff>& gridsAt) const
 {
     // Another file under the name, or this one written since (size, times, inode): the check
     // no longer holds for it.
     if (!isTheCheckedFile(fileIdentity(mPath))) readFailed(mPath, "it has changed since it was checked");
-    std::ostringstream what;
-    what << "reading x " << xmin << " to " << xmax << " of BCC volume '" << v.name << "' from '" << mPath << "'";
-    checkAllocation(slabBytes(v, xmin, xmax), what.str());
+    std::ostringstream text;
+    text << "reading x " << xmin << " to " << xmax << " of " << what << " from '" << mPath << "'";
+    checkAllocation(bytes, text.str());
     const openvdb::CoordBBox box = slabBox(xmin, xmax);
     openvdb::GridPtrVec grids;
-    std::vector<std::streamoff> gridsAt;
-    openvdb::MetaMap meta;
     readingVdbFile(mPath, [&] {
         std::ifstream file(mPath, std::ios::in | std::ios::binary);
         if (!file) readFailed(mPath, "cannot open it");
         // Still the file checked once it is open (a rename between the two looks would show).
         file.seekg(0, std::ios::end);
-        const std::streamoff bytes = file.tellg();
-        if (bytes < 0 || std::uint64_t(bytes) != mIdentity.size || !isTheCheckedFile(fileIdentity(mPath))) {
+        const std::streamoff size = file.tellg();
+        if (size < 0 || std::uint64_t(size) != mIdentity.size || !isTheCheckedFile(fileIdentity(mPath))) {
             readFailed(mPath, "it has changed since it was checked");
         }
         file.seekg(0);
@@ -957,12 +1063,32 @@ BccFloatGrid VdbSlabReader::readSlab(const Volume& v, int xmin, int xmax) const
         size_t index = 0;
         ArchiveReader().readFrom(file, mPath, grids, gridsAt, meta, [&](const openvdb::io::GridDescriptor&) {
             const size_t i = index++;
-            return i == v.gridIndex[0] || i == v.gridIndex[1] ? std::optional<openvdb::CoordBBox>(box)
-                                                              : std::optional<openvdb::CoordBBox>();
+            return std::find(gridIndices.begin(), gridIndices.end(), i) != gridIndices.end()
+                       ? std::optional<openvdb::CoordBBox>(box)
+                       : std::optional<openvdb::CoordBBox>();
         });
     });
+    return grids;
+}
+
+BccFloatGrid VdbSlabReader::readSlab(const Volume& v, int xmin, int xmax) const
+{
+    openvdb::MetaMap meta;
+    std::vector<std::streamoff> gridsAt;
+    const openvdb::GridPtrVec grids = readClipped({v.gridIndex[0], v.gridIndex[1]}, xmin, xmax,
+        slabBytes(v, xmin, xmax), "BCC volume '" + v.name + "'", meta, gridsAt);
     VdbContents contents = pairGrids(grids, gridsAt, meta, mPath);
     return std::move(const_cast<BccFloatGrid&>(contents.bccVolume(v.name)));
+}
+
+openvdb::GridBase::Ptr VdbSlabReader::readSlab(const CartesianGrid& g, int xmin, int xmax) const
+{
+    openvdb::MetaMap meta;
+    std::vector<std::streamoff> gridsAt;
+    const openvdb::GridPtrVec grids = readClipped({g.gridIndex}, xmin, xmax, slabBytes(g, xmin, xmax),
+        "Cartesian grid '" + g.name + "'", meta, gridsAt);
+    if (g.gridIndex >= grids.size() || !grids[g.gridIndex]) readFailed(mPath, "grid '" + g.name + "' is not where the check found it");
+    return grids[g.gridIndex];
 }
 
 } // namespace bccvdb

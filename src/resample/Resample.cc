@@ -894,6 +894,15 @@ BccLeafResampler<TreeT>::BccLeafResampler(const ResampleOptions& options, const 
     mMax = r.max;
 }
 
+template <typename TreeT> BccGrid<TreeT> BccLeafResampler<TreeT>::emptyOutput(const openvdb::GridBase& input) const
+{
+    BccGrid<TreeT> out(mScale * mVoxelSize, input.transform().indexToWorld(Vec3d(0.0)), mBackground);
+    if (!input.getName().empty()) out.setName(input.getName());
+    copyDescription(input, out.primary());
+    copyDescription(input, out.secondary());
+    return out;
+}
+
 template <typename TreeT> const CoordBBox* BccLeafResampler<TreeT>::clip(Lattice l) const
 {
     return mOptions.clipToBox ? &mClip[l == Lattice::Primary ? 0 : 1] : nullptr;
@@ -1025,12 +1034,9 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
         "resampling " + gridText(input.getName(), input.evalActiveVoxelBoundingBox(), "voxels") +
             " to BCC");
 
-    BccGrid<TreeT> out(resampler.scale() * resampler.voxelSize(), input.transform().indexToWorld(Vec3d(0.0)),
-        in.background());
-    if (!input.getName().empty()) out.setName(input.getName());
-
     Progress progress(options.interrupter, "resampling to BCC");
     const ResampleInputSummary whole = summarizeResampleInput(in, options.threaded);
+    BccGrid<TreeT> out = resampler.emptyOutput(input);
     if (!whole.any) return out;
     resampler = BccLeafResampler<TreeT>(options, input.transform(), in.background(), whole);
 
@@ -1044,8 +1050,6 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
         insertLeaves(out.grid(l).tree(), leaves);
     }
     progress.beginStage(0.95, 1.0, 1);
-    copyDescription(input, out.primary());
-    copyDescription(input, out.secondary());
     if (input.getGridClass() == openvdb::GRID_LEVEL_SET) signedFloodFill(out);
     return out;
 }

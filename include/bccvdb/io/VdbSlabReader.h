@@ -44,6 +44,19 @@ public:
         size_t gridIndex[2] = {0, 0}; ///< the grids' places in the file
     };
 
+    /// What the check found out about one Cartesian grid (one not part of a BCC volume).
+    struct CartesianGrid {
+        std::string name;
+        openvdb::GridClass gridClass = openvdb::GRID_UNKNOWN;
+        std::string valueType;  ///< as OpenVDB names it: "float", "double", "int32", ...
+        openvdb::math::Transform::ConstPtr transform;
+        openvdb::CoordBBox bounds; ///< holds every leaf and active tile; empty when there are none
+        std::vector<std::pair<int, std::uint64_t>> leafColumns; ///< as Volume::leafColumns
+        TreeNodeCounts nodes;
+        std::uint64_t wholeBytes = 0; ///< the heap its tree takes when read whole
+        size_t gridIndex = 0;
+    };
+
     /// The file as the check saw it (fstat): a read of another is refused.
     struct FileIdentity {
         std::uint64_t device = 0, inode = 0, size = 0;
@@ -76,8 +89,12 @@ public:
 
     const std::string& path() const { return mPath; }
     const std::vector<Volume>& volumes() const { return mVolumes; }
-    /// Grids of the file that are not part of a BCC volume (never read by this reader).
-    size_t cartesianGrids() const { return mCartesianGrids; }
+    /// Grids of the file that are not part of a BCC volume.
+    size_t cartesianGrids() const { return mCartesian.size(); }
+    const std::vector<CartesianGrid>& cartesian() const { return mCartesian; }
+    /// The Cartesian grid called @a name, or with an empty name the file's only one.
+    /// @throw openvdb::ValueError naming the grids the file has
+    const CartesianGrid& cartesian(const std::string& name) const;
     /// The volume called @a name, or with an empty name the file's only one.
     /// @throw openvdb::ValueError as VdbContents::bccVolume()
     const Volume& volume(const std::string& name = {}) const;
@@ -103,16 +120,29 @@ public:
     ///        size, modification or change time) or cannot be read; NotEnoughMemoryError when the slab does not fit
     BccFloatGrid readSlab(const Volume& v, int xmin, int xmax) const;
 
+    /// @brief The heap readSlab(@a g, @a xmin, @a xmax) takes (as slabBytes() of a volume; for a
+    /// grid of integers, with the float copy resampling makes of it).
+    std::uint64_t slabBytes(const CartesianGrid& g, int xmin, int xmax) const;
+
+    /// @brief Read the voxels of Cartesian grid @a g in slabBox(@a xmin, @a xmax), in the grid's
+    /// own value type, with its name, transform and metadata; the rest is not read.
+    /// @throw as readSlab() of a volume
+    openvdb::GridBase::Ptr readSlab(const CartesianGrid& g, int xmin, int xmax) const;
+
 private:
     VdbSlabReader() = default;
+    /// @brief The grids at @a gridIndices read clipped to slabBox(@a xmin, @a xmax), after
+    /// @a bytes are checked against the memory bound (the others are not read: null).
+    openvdb::GridPtrVec readClipped(const std::vector<size_t>& gridIndices, int xmin, int xmax, std::uint64_t bytes,
+        const std::string& what, openvdb::MetaMap& meta, std::vector<std::streamoff>& gridsAt) const;
     /// The file read now is the one checked (FileIdentity; without the device when deserialized).
     bool isTheCheckedFile(const FileIdentity& now) const;
 
     std::string mPath;
     FileIdentity mIdentity;
     bool mCompareDevice = true;
-    size_t mCartesianGrids = 0;
     std::vector<Volume> mVolumes;
+    std::vector<CartesianGrid> mCartesian;
 };
 
 } // namespace bccvdb

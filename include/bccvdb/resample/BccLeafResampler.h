@@ -67,6 +67,10 @@ public:
     /// False when clipping leaves lattice @a l nothing (its clip box is empty).
     bool hasSamples(Lattice l) const;
 
+    /// @brief The volume resampleToBcc(@a input) gives before its leaves: spacing, origin,
+    /// background, name, and the input's class, units and user metadata on both grids.
+    BccGrid<TreeT> emptyOutput(const openvdb::GridBase& input) const;
+
     /// @brief Origins (sorted, unique) of the output leaves of @a l that the active voxels and
     /// tiles of @a input may reach: the plan's candidates, each of which may or may not get a sample.
     std::vector<openvdb::Coord> candidates(const TreeT& input, Lattice l) const;
