@@ -8,7 +8,11 @@
 #     their ratio is the cost of the distributed path), with the ranks' balance and seam bytes,
 #     and on 4 ranks once (oversubscribed), for the memory each rank holds (peak: the largest
 #     rank's);
-#   - every PLY compared with the in-memory one (cmp).
+#   - every PLY compared with the in-memory one (cmp);
+#   - -tobcc of the Cartesian sphere of the same radius, in memory and out of core under
+#     max_memory= a quarter of the in-memory peak (RESAMPLE=0 leaves it out): time and peak RSS,
+#     and the two BCC files compared through their meshes (mmh, cmp of the PLYs).
+# MESH=0 leaves out the meshing rows, RESAMPLE=0 the -tobcc rows.
 # The partitioner on a radius-8000 sphere's topology: build/bin/partition_study.
 # The in-memory and MPI rows are medians of REPS runs (3); the out-of-core rows run once.
 #   [RADII="400 1200"] [REPS=3] bench/large_volumes.sh [BUILD_DIR=build] [WORK_DIR=/tmp/bccvdb_large]
@@ -50,8 +54,8 @@ row() {
     printf "%-8s %-36s %9.1f %9d %8.2f %s\n" "$r" "$what" "$t" "$m" "$(awk "BEGIN { print $t / $t0 }")" "$same"
 }
 
-printf "%-8s %-36s %9s %9s %8s %s\n" radius run seconds "peak MB" "ratio" "same PLY"
-for r in $radii; do
+[ "${MESH:-1}" = 0 ] || printf "%-8s %-36s %9s %9s %8s %s\n" radius run seconds "peak MB" "ratio" "same PLY"
+[ "${MESH:-1}" = 0 ] || for r in $radii; do
     vdb=sphere_$r.vdb
     [ -f "$vdb" ] || "$tool" -sphere radius="$r".3 lattice=bcc -write "$vdb" > /dev/null
     read -r t0 m0 <<< "$(median "$tool" -read "$vdb" outofcore=off -mesh method=mmh threads=2 -write mem.ply)"
@@ -70,4 +74,21 @@ for r in $radii; do
     read -r t m <<< "$(measure mpirun -q -np 4 --oversubscribe "$mpitool" -read "$vdb" -mesh method=mmh threads=1 -write mpi.ply)"
     row "$r" "mpirun -np 4 (oversubscribed)" "$t" "$m" mpi.ply
     rm -f ooc.ply mpi.ply
+done
+
+[ "${RESAMPLE:-1}" = 0 ] && exit 0
+echo
+printf "%-8s %-36s %9s %9s %8s %s\n" radius "-tobcc of the Cartesian sphere" seconds "peak MB" "ratio" "same mesh"
+for r in $radii; do
+    vdb=cartesian_$r.vdb
+    [ -f "$vdb" ] || "$tool" -sphere radius="$r".3 lattice=cartesian -write "$vdb" > /dev/null
+    read -r t0 m0 <<< "$(median "$tool" -read "$vdb" outofcore=off -tobcc -write mem.vdb lattice=bcc)"
+    row "$r" "in memory, 2 threads" "$t0" "$m0" ""
+    bound=$((m0 / 4 > 150 ? m0 / 4 : 150))
+    read -r t m <<< "$(measure "$tool" -limit max_memory="${bound}M" -read "$vdb" -tobcc -write ooc.vdb)"
+    tail -2 run.txt | head -1 | sed 's/^/         /'
+    "$tool" -read mem.vdb -mesh method=mmh -write mem.ply > /dev/null
+    "$tool" -read ooc.vdb -mesh method=mmh -write ooc.ply > /dev/null
+    row "$r" "out of core, max ${bound}M" "$t" "$m" ooc.ply
+    rm -f mem.vdb ooc.vdb mem.ply ooc.ply
 done

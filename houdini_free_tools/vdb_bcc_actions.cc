@@ -334,6 +334,10 @@ ToolVolume& ToolState::current(const std::string& action, bool outOfCoreToo)
         throw UsageError("-" + action + ": '" + v.name + "' is read out of core (it does not fit in memory, or "
                          "outofcore=on): only -mesh ... -write FILE.ply works on it");
     }
+    if (v.cartesianFile && !v.outOfCore && !outOfCoreToo) {
+        throw UsageError("-" + action + ": '" + v.name + "' is a Cartesian grid read out of core (it does not fit in "
+                         "memory, or outofcore=on): only -tobcc ... -write FILE.vdb works on it");
+    }
     return v;
 }
 

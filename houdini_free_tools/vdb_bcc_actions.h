@@ -11,6 +11,7 @@
 #include <bccvdb/extract/Extract.h>
 #include <bccvdb/io/VdbSlabReader.h>
 #include <bccvdb/outofcore/MeshVdbFile.h>
+#include <bccvdb/outofcore/ResampleVdbFile.h>
 #include <bccvdb/resample/Resample.h>
 
 #include <chrono>
@@ -40,6 +41,17 @@ struct ToolVolume {
     /// A BCC volume too large for memory, left in its file (-read outofcore=): only -mesh,
     /// and -write of its mesh as PLY, work on it, slab by slab (MeshVdbFile.h).
     std::shared_ptr<const VdbSlabReader> outOfCore;
+    /// A Cartesian grid too large for memory, left in its file: only -tobcc, and -write of the
+    /// BCC volume as .vdb, work on it, slab by slab (ResampleVdbFile.h).
+    std::shared_ptr<const VdbSlabReader> cartesianFile;
+};
+
+/// @brief The resampling of an out-of-core Cartesian grid, made when -write names its .vdb file
+/// (the BCC volume never is in memory as a whole).
+struct DeferredResample {
+    std::shared_ptr<const VdbSlabReader> file;
+    std::string volume; ///< the grid's name, and the tool volume's
+    OutOfCoreResampleOptions options;
 };
 
 /// @brief A mesh of an out-of-core volume, made when -write names its PLY file (the mesh never
@@ -58,6 +70,8 @@ struct ToolState {
     std::optional<PolygonMesh> mesh;
     /// Instead of @c mesh, after -mesh of an out-of-core volume: what -write makes.
     std::optional<DeferredMesh> deferredMesh;
+    /// After -tobcc of an out-of-core Cartesian grid: what -write FILE.vdb makes.
+    std::optional<DeferredResample> deferredResample;
     /// One unit normal per point of @c mesh (-mesh normals=, -write), or empty for none.
     std::vector<openvdb::Vec3s> normals;
     std::string meshName;

@@ -32,6 +32,12 @@ void printInfo(const ToolVolume& v)
                   << openvdb::GridBase::gridClassToString(o.gridClass) << (o.isDouble ? ", double" : ", float")
                   << "\n    in memory it would take " << formatBytes(o.wholeBytes) << "\n";
     }
+    if (v.cartesianFile) {
+        const VdbSlabReader::CartesianGrid& o = v.cartesianFile->cartesian(v.name);
+        std::cout << "  cartesian, out of core in " << v.cartesianFile->path() << ": leaves " << o.nodes.leaves << " in "
+                  << o.bounds << ", " << o.valueType << ", class " << openvdb::GridBase::gridClassToString(o.gridClass)
+                  << "\n    in memory it would take " << formatBytes(o.wholeBytes) << "\n";
+    }
     if (v.bcc) {
         const auto& g = *v.bcc;
         const auto range = g.valueRange();

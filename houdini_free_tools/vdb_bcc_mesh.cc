@@ -110,6 +110,10 @@ void actionMesh(const Action& a, ToolState& state)
                          " must be 0 (the whole volume at once) or a region size of at least 1 anchor");
     }
     if (v.outOfCore) return deferMesh(a, state, v, chunk);
+    if (v.cartesianFile) {
+        throw UsageError("-mesh: '" + v.name + "' is a Cartesian grid read out of core: resample it to a file first "
+                         "(-tobcc ... -write FILE.vdb), then -mesh ... -write FILE.ply meshes that file");
+    }
     state.deferredMesh.reset();
     const Method m = methodOption(a, v.bcc ? Method::MMH : Method::MC);
     const bool meshesCartesian = m == Method::MC ? v.cartesian != nullptr : !v.bcc;

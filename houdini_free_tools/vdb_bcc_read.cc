@@ -5,6 +5,7 @@
 #include <bccvdb/io/RawIO.h>
 #include <bccvdb/io/VdbIO.h>
 
+#include <algorithm>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -18,9 +19,10 @@ namespace {
 
 void readInMemory(const Action& a, ToolState& state, const std::string& path, VdbContents contents);
 
-/// With outofcore=on, or =auto (the default) when the file's BCC volumes would take more than a
-/// quarter of the memory that may be used: the volumes stay in the file, to be meshed slab by
-/// slab (MeshVdbFile.h). True when the file has been read (out of core, or, being small, whole);
+/// With outofcore=on, or =auto (the default) when the file's BCC volumes and Cartesian grids
+/// would take more than a quarter of the memory that may be used: they stay in the file, the
+/// volumes to be meshed slab by slab (MeshVdbFile.h), the grids to be resampled to BCC slab by
+/// slab (ResampleVdbFile.h). True when the file has been read (out of core, or, being small, whole);
 /// false when the caller is to read it whole.
 bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
 {
@@ -43,6 +45,7 @@ bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
                     held += contents.bcc[b].memUsage();
                     if (contents.bccDouble[b]) held += contents.bccDouble[b]->memUsage();
                 }
+                for (const openvdb::GridBase::Ptr& g : contents.cartesian) held += g->memUsage();
                 if (held <= room / 4) {
                     readInMemory(a, state, path, std::move(contents));
                     return true;
@@ -67,11 +70,25 @@ bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
         chosen.push_back(&v);
         whole = saturatingAdd(whole, v.wholeBytes);
     }
-    if (mode == "auto" && (chosen.empty() || whole <= room / 4)) return false;
-    if (chosen.empty()) {
-        throw openvdb::ValueError(path + " has no BCC volume" + (want.empty() ? "" : " named '" + want + "'") +
-                                  " to read out of core");
+    // Scalar grids only (what -tobcc resamples); a grid with a BCC volume's name joins it, as a
+    // file read whole joins them.
+    std::vector<const VdbSlabReader::CartesianGrid*> grids;
+    for (const VdbSlabReader::CartesianGrid& g : file->cartesian()) {
+        if (!want.empty() && g.name != want) continue;
+        if (g.valueType != "float" && g.valueType != "double" && g.valueType != "int32" && g.valueType != "int64") continue;
+        if (std::count_if(file->cartesian().begin(), file->cartesian().end(),
+                [&](const VdbSlabReader::CartesianGrid& o) { return o.name == g.name; }) > 1) {
+            continue; // grids read out of core are found by name: one of two namesakes would be lost
+        }
+        grids.push_back(&g);
+        whole = saturatingAdd(whole, g.wholeBytes);
     }
+    if (mode == "auto" && ((chosen.empty() && grids.empty()) || whole <= room / 4)) return false;
+    if (chosen.empty() && grids.empty()) {
+        throw openvdb::ValueError(path + " has no BCC volume or scalar grid" +
+                                  (want.empty() ? "" : " named '" + want + "'") + " to read out of core");
+    }
+    const size_t firstVolume = state.volumes.size();
     for (const VdbSlabReader::Volume* v : chosen) {
         ToolVolume t;
         t.name = v->name;
@@ -79,11 +96,27 @@ bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
         t.bccSource = "out of core in " + path;
         state.volumes.push_back(std::move(t));
     }
-    std::cout << "read " << path << " out of core: " << chosen.size() << " BCC volume(s) that would take "
-              << formatBytes(whole) << " in memory" << (mode == "on" ? "" : ", more than a quarter of the " + formatBytes(room) + " that may be used")
-              << "; they are meshed slab by slab (-mesh ... -write FILE.ply)";
-    if (file->cartesianGrids() > 0) {
-        std::cout << "; its " << file->cartesianGrids() << " Cartesian grid(s) are not read (outofcore=off reads everything)";
+    for (const VdbSlabReader::CartesianGrid* g : grids) {
+        const auto volumesEnd = state.volumes.begin() + std::ptrdiff_t(firstVolume + chosen.size());
+        auto same = std::find_if(state.volumes.begin() + std::ptrdiff_t(firstVolume), volumesEnd,
+            [&](const ToolVolume& t) { return t.name == g->name; });
+        if (same != volumesEnd) {
+            same->cartesianFile = file;
+            continue;
+        }
+        ToolVolume t;
+        t.name = g->name;
+        t.cartesianFile = file;
+        state.volumes.push_back(std::move(t));
+    }
+    std::cout << "read " << path << " out of core: " << chosen.size() << " BCC volume(s) and " << grids.size()
+              << " Cartesian grid(s) that would take " << formatBytes(whole) << " in memory"
+              << (mode == "on" ? "" : ", more than a quarter of the " + formatBytes(room) + " that may be used")
+              << "; volumes are meshed slab by slab (-mesh ... -write FILE.ply), grids resampled slab by slab "
+                 "(-tobcc ... -write FILE.vdb)";
+    if (file->cartesianGrids() > grids.size()) {
+        std::cout << "; " << file->cartesianGrids() - grids.size()
+                  << " other grid(s) are not read (outofcore=off reads everything)";
     }
     std::cout << "\n";
     return true;

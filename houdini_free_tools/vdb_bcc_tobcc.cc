@@ -10,9 +10,30 @@ namespace tool {
 
 namespace {
 
+/// -tobcc of an out-of-core Cartesian grid: what -write FILE.vdb will make, slab by slab.
+void deferToBcc(const Action& a, ToolState& state, const ToolVolume& v)
+{
+    const VdbSlabReader::CartesianGrid& g = v.cartesianFile->cartesian(v.name);
+    DeferredResample d;
+    d.file = v.cartesianFile;
+    d.volume = v.name;
+    d.options.resample = resampleOptions(a, state);
+    d.options.readWidth = a.getInt("chunk", 0);
+    if (d.options.readWidth != 0 && (d.options.readWidth < 256 || d.options.readWidth % 128 != 0)) {
+        throw UsageError("-tobcc: chunk=" + std::to_string(d.options.readWidth) +
+                         " must be 0 (picked from the memory) or a multiple of 128 input indices, at least 256");
+    }
+    d.options.inputs = state.inputs;
+    state.deferredResample = std::move(d);
+    std::cout << "tobcc " << v.name << ": " << dimsText(g.bounds) << " " << g.valueType
+              << " voxels out of core, resampled slab by slab when -write names a .vdb file\n";
+}
+
 void actionToBcc(const Action& a, ToolState& state)
 {
-    ToolVolume& v = state.current("tobcc");
+    ToolVolume& v = state.current("tobcc", /*outOfCoreToo=*/true);
+    if (v.cartesianFile && !v.outOfCore) return deferToBcc(a, state, v);
+    state.current("tobcc"); // an out-of-core BCC volume: refused, as other actions refuse it
     if (!v.cartesian) throw UsageError("-tobcc: the current volume has no Cartesian grid");
     const ProgressLabel label(state, v.name);
     const auto t0 = std::chrono::steady_clock::now();
@@ -25,7 +46,13 @@ void actionToBcc(const Action& a, ToolState& state)
 
 const ActionRegistration registration{50,
     {"tobcc", "resample the current Cartesian grid to BCC (T = √2·h, or scale=, spacing=)",
-        resampleSpecs(true), false},
+        [] {
+            std::vector<OptionSpec> specs = resampleSpecs(true);
+            specs.push_back(numberOption("chunk", "a grid read out of core: input indices per read along x, a "
+                                                  "multiple of 128, at least 256 (0: picked from the memory)"));
+            return specs;
+        }(),
+        false},
     actionToBcc};
 
 } // namespace

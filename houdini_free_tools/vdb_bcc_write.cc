@@ -7,6 +7,7 @@
 #include <bccvdb/io/VdbIO.h>
 
 #include <iomanip>
+#include <limits>
 #include <iostream>
 #include <sstream>
 
@@ -50,6 +51,60 @@ void writeDeferredMesh(const Action& a, ToolState& state, const std::string& pat
               << (opt.extraction.gradientNormals ? ", normals" : "") << "\n";
 }
 
+/// The BCC volume of an out-of-core Cartesian grid, made now, slab by slab, straight into its
+/// .vdb file; the volume then stays in that file, out of core, for -mesh ... -write FILE.ply.
+void writeDeferredResample(const Action& a, ToolState& state, const std::string& path)
+{
+    DeferredResample& d = *state.deferredResample;
+    if (a.get("lattice", "both") == "cartesian") {
+        throw UsageError("-write " + path + ": '" + d.volume + "' is a Cartesian grid read out of core; it stays in " +
+                         d.file->path() + " (lattice=bcc writes its BCC volume)");
+    }
+    for (const ToolVolume& v : state.volumes) {
+        if (v.name != d.volume) {
+            throw UsageError("-write " + path + ": '" + d.volume + "' is resampled out of core into a file of its own; "
+                             "'" + v.name + "' would not be written with it (read one grid: -read FILE grid=NAME)");
+        }
+    }
+    OutOfCoreResampleOptions opt = d.options;
+    opt.inputs = state.inputs;
+    const auto t0 = std::chrono::steady_clock::now();
+    const ProgressLabel label(state, d.volume);
+    const VdbSlabReader::CartesianGrid& g = d.file->cartesian(d.volume);
+    const OutOfCoreResampleResult r = resampleVdbFileToBcc(*d.file, g, path, opt);
+    // The Eq. 7 array that holds both lattices' active samples, as interleavedExtent() gives it.
+    openvdb::CoordBBox plane = r.activeBox[0];
+    plane.expand(r.activeBox[1]);
+    int zLo = std::numeric_limits<int>::max(), zHi = std::numeric_limits<int>::lowest();
+    for (int l = 0; l < 2; ++l) {
+        if (r.activeBox[l].empty()) continue;
+        zLo = std::min(zLo, 2 * r.activeBox[l].min().z() + l);
+        zHi = std::max(zHi, 2 * r.activeBox[l].max().z() + l);
+    }
+    const std::string bccDims = plane.empty() ? std::string("empty")
+                                              : std::to_string(plane.dim().x()) + "x" + std::to_string(plane.dim().y()) +
+                                                    "x" + std::to_string(zHi - zLo + 1);
+    std::cout << "tobcc " << d.volume << ": " << dimsText(r.inputActiveBox) << " -> " << bccDims << " (T = " << r.spacing << ", "
+              << resampleFilterName(opt.resample.filter) << " resampling out of core, " << std::fixed
+              << std::setprecision(2) << seconds(t0) << " s)\n" << std::defaultfloat;
+    std::cout << "  out of core: " << r.reads << " reads of the file (" << r.slabs << " making leaves), "
+              << r.readWidth << " indices wide, largest read " << formatBytes(r.mostReadBytes) << ", largest batch of leaves "
+              << formatBytes(r.mostLeafBytes) << ", topology held " << formatBytes(r.topologyBytes) << ", values spooled "
+              << formatBytes(r.spoolBytes) << "; seconds summarizing " << r.summarySeconds << ", resampling "
+              << r.resampleSeconds << ", writing " << r.writeSeconds << "\n";
+    std::cout << "wrote " << path << ": 1 BCC volume(s), 0 Cartesian grid(s) (" << r.leaves[0] << " + " << r.leaves[1]
+              << " leaves, " << r.samples[0] << " + " << r.samples[1] << " active samples)\n";
+    const std::string name = d.volume;
+    state.deferredResample.reset();
+    // The volume written is read out of core from here on (-mesh ... -write FILE.ply).
+    for (ToolVolume& v : state.volumes) {
+        if (v.name != name) continue;
+        v.outOfCore = std::make_shared<const VdbSlabReader>(path);
+        v.bccSource = "resampled out of core into " + path;
+    }
+    state.inputs.push_back(path);
+}
+
 void actionWrite(const Action& a, ToolState& state)
 {
     if (a.files.size() != 1) throw UsageError("-write takes exactly one file");
@@ -68,6 +123,12 @@ void actionWrite(const Action& a, ToolState& state)
         return;
     }
     if (state.volumes.empty()) throw UsageError("-write " + path + ": there is no volume yet");
+    if (state.deferredResample) {
+        if (ext != ".vdb") {
+            throw UsageError("-write " + path + ": a volume resampled out of core is written as .vdb, leaf by leaf");
+        }
+        return writeDeferredResample(a, state, path);
+    }
     // A .vdb takes every volume, a .raw the current one: one whose samples are not in memory
     // is refused rather than left out silently.
     for (size_t i = ext == ".vdb" ? 0 : state.volumes.size() - 1; i < state.volumes.size(); ++i) {
@@ -75,6 +136,10 @@ void actionWrite(const Action& a, ToolState& state)
         if (v.outOfCore) {
             throw UsageError("-write " + path + ": '" + v.name + "' is read out of core (it does not fit in memory, "
                              "or outofcore=on): only its mesh can be written, as .ply");
+        }
+        if (v.cartesianFile) {
+            throw UsageError("-write " + path + ": '" + v.name + "' is a Cartesian grid read out of core (it does not "
+                             "fit in memory, or outofcore=on): only its BCC volume can be written (-tobcc first)");
         }
     }
     if (ext == ".vdb") {

@@ -388,3 +388,51 @@ TEST(OutOfCore, TheToolMeshesAVolumeOverItsMemoryBoundToTheSamePly)
     expectRefused("-mesh iso=99 -write m.ply", "lies outside the values");
     EXPECT_FALSE(std::filesystem::exists(dir.file("m.ply")));
 }
+
+TEST(OutOfCore, TheToolResamplesAGridOverItsMemoryBoundToTheSameVolume)
+{
+    // Resampled in memory the Cartesian sphere takes about 140 MiB beyond what the tool holds at
+    // start; under max_memory=100M -read leaves it in the file and -tobcc ... -write resamples it
+    // slab by slab into the file the whole resampling writes. -mesh then meshes that file out of
+    // core into the PLY the volume meshed whole gives. (Under AddressSanitizer the resident size
+    // means little: outofcore=on instead.)
+#if defined(BCCVDB_UNDER_ASAN)
+    const std::string limit = "-read c.vdb outofcore=on";
+#else
+    const std::string limit = "-limit max_memory=100M -read c.vdb";
+#endif
+    const TempDir dir("ooctobcc");
+    ASSERT_EQ(runToolWords(dir, "-sphere radius=250 lattice=cartesian -write c.vdb").exitCode, 0);
+    const ToolRun whole = runToolWords(dir, "-read c.vdb -tobcc -write whole.vdb lattice=bcc -mesh -write whole.ply");
+    ASSERT_EQ(whole.exitCode, 0) << whole.err;
+    const ToolRun bounded = runToolWords(dir, limit + " -info -tobcc -write slabs.vdb");
+    ASSERT_EQ(bounded.exitCode, 0) << bounded.err;
+    EXPECT_CONTAINS(bounded.out, "cartesian, out of core in c.vdb");
+    EXPECT_CONTAINS(bounded.out, "resampling out of core");
+    EXPECT_CONTAINS(bounded.out, "wrote slabs.vdb");
+    expectSameVdbFiles<openvdb::FloatGrid>(dir.file("whole.vdb"), dir.file("slabs.vdb"));
+    // The volume written stays out of core, in its new file, for -mesh.
+    const ToolRun chained = runToolWords(dir, "-read c.vdb outofcore=on -tobcc -write again.vdb -mesh -write slabs.ply");
+    ASSERT_EQ(chained.exitCode, 0) << chained.err;
+    EXPECT_CONTAINS(chained.out, "out of core, made slab by slab");
+    EXPECT_TRUE(readText(dir.file("whole.ply")) == readText(dir.file("slabs.ply"))) << chained.out;
+    // What does not work on a grid left in its file says so, and writes nothing.
+    auto expectRefused = [&](const std::string& words, const std::string& part) {
+        const ToolRun r = runToolWords(dir, "-read c.vdb outofcore=on " + words);
+        EXPECT_NE(r.exitCode, 0) << words;
+        EXPECT_CONTAINS(r.err, part);
+    };
+    expectRefused("-mesh -write m.ply", "resample it to a file first");
+    expectRefused("-tocart", "only -tobcc ... -write FILE.vdb works on it");
+    expectRefused("-write copy.vdb", "only its BCC volume can be written");
+    expectRefused("-tobcc -write copy.raw", "written as .vdb");
+    expectRefused("-tobcc -write copy.vdb lattice=cartesian", "stays in");
+    expectRefused("-tobcc chunk=100 -write copy.vdb", "multiple of 128");
+    expectRefused("-tobcc -write c.vdb", "c.vdb");
+    EXPECT_FALSE(std::filesystem::exists(dir.file("copy.vdb")));
+    EXPECT_FALSE(std::filesystem::exists(dir.file("copy.raw")));
+    EXPECT_FALSE(std::filesystem::exists(dir.file("m.ply")));
+    // The input is whole after the refused write over it.
+    const ToolRun again = runToolWords(dir, "-read c.vdb -info");
+    EXPECT_EQ(again.exitCode, 0) << again.err;
+}

@@ -13,6 +13,7 @@
 #include <gtest/gtest.h>
 
 #include <openvdb/tools/LevelSetSphere.h>
+#include <openvdb/tools/MeshToVolume.h>
 
 #include <cmath>
 
@@ -40,7 +41,7 @@ OutOfCoreResampleResult expectSameAsInMemory(
     const VdbSlabReader file(in);
     OutOfCoreResampleOptions opt;
     opt.resample = options;
-    opt.slabWidth = width;
+    opt.readWidth = width;
     const OutOfCoreResampleResult r = resampleVdbFileToBcc(file, file.cartesian(grid->getName()), dir.file("slabs.vdb"), opt);
     expectSameVdbFiles<GridT>(dir.file("whole.vdb"), dir.file("slabs.vdb"));
     EXPECT_EQ(r.leaves[0], whole.primary().tree().leafCount());
@@ -48,6 +49,17 @@ OutOfCoreResampleResult expectSameAsInMemory(
     EXPECT_EQ(r.samples[0], whole.primary().activeVoxelCount());
     EXPECT_DOUBLE_EQ(r.spacing, whole.spacing());
     return r;
+}
+
+/// A level-set box long along x (about 650 voxels, through several reads), with tiles inside.
+template <typename GridT> typename GridT::Ptr longBox(double voxel)
+{
+    const openvdb::math::BBox<openvdb::Vec3s> box(openvdb::Vec3s(-310.3f, -20.6f, -17.2f), openvdb::Vec3s(340.8f, 19.1f, 25.4f));
+    const auto xform = openvdb::math::Transform::createLinearTransform(1.0);
+    auto g = openvdb::tools::createLevelSetBox<GridT>(box, *xform);
+    g->setTransform(openvdb::math::Transform::createLinearTransform(voxel));
+    g->setName("bar");
+    return g;
 }
 
 /// A dense block of 8-bit-like integer values (0…255) whose surface meets every face of the box.
@@ -71,19 +83,21 @@ openvdb::FloatGrid::Ptr integerBlock(const openvdb::Coord& dim)
 
 TEST(ResampleVdbFile, LevelSetSlabBySlabIsTheWholeResampling)
 {
-    // A sphere about the origin: eight upper nodes, tiles inside, leaves cut by every slab.
+    // A bar through eight upper nodes, tiles inside, its leaves and surface cut by the reads.
     const TempDir dir("oocresample");
+    const auto bar = longBox<openvdb::FloatGrid>(1.0);
+    const OutOfCoreResampleResult r = expectSameAsInMemory<openvdb::FloatGrid>(dir, bar, {}, 256);
+    EXPECT_GE(r.slabs, 4u);
+    EXPECT_GT(r.spoolBytes, 0u);
+    // The inside of the BCC bar reads negative, through the tiles the writer filled.
+    const BccFloatGrid back = readBccVolume(dir.file("slabs.vdb"), "bar");
+    EXPECT_LT(back.primary().tree().getValue(openvdb::Coord(0)), 0.f);
+    EXPECT_LT(back.secondary().tree().getValue(openvdb::Coord(150, 0, 0)), 0.f);
+    // Other reads and the width picked from memory give it too; so does a sphere in one read.
+    expectSameAsInMemory<openvdb::FloatGrid>(dir, bar, {}, 384);
+    expectSameAsInMemory<openvdb::FloatGrid>(dir, bar, {}, 0);
     auto sphere = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(45.f, openvdb::Vec3f(0.5f, -3.f, 2.f), 1.f);
     sphere->setName("ball");
-    const OutOfCoreResampleResult r = expectSameAsInMemory<openvdb::FloatGrid>(dir, sphere, {}, 16);
-    EXPECT_GE(r.slabs, 5u);
-    EXPECT_GT(r.spoolBytes, 0u);
-    // The inside of the BCC sphere reads negative, through the tiles the writer filled.
-    const BccFloatGrid back = readBccVolume(dir.file("slabs.vdb"), "ball");
-    EXPECT_LT(back.primary().tree().getValue(openvdb::Coord(0)), 0.f);
-    EXPECT_GT(back.primary().tree().activeTileCount() + back.primary().tree().leafCount(), 0u);
-    // Width 8 and the width picked from memory give it too.
-    expectSameAsInMemory<openvdb::FloatGrid>(dir, sphere, {}, 8);
     expectSameAsInMemory<openvdb::FloatGrid>(dir, sphere, {}, 0);
 }
 
@@ -91,26 +105,27 @@ TEST(ResampleVdbFile, IntegerDataRoundsAndClampsToTheWholeRange)
 {
     // Odd and even sizes; the rounding's range comes from the whole grid, not from a slab.
     const TempDir dir("oocresample");
-    expectSameAsInMemory<openvdb::FloatGrid>(dir, integerBlock(openvdb::Coord(37, 20, 24)), {}, 8);
+    const OutOfCoreResampleResult r =
+        expectSameAsInMemory<openvdb::FloatGrid>(dir, integerBlock(openvdb::Coord(601, 20, 13)), {}, 256);
+    EXPECT_GE(r.slabs, 4u);
     ResampleOptions unclipped;
     unclipped.clipToBox = false;
-    expectSameAsInMemory<openvdb::FloatGrid>(dir, integerBlock(openvdb::Coord(24, 31, 9)), unclipped, 16);
+    expectSameAsInMemory<openvdb::FloatGrid>(dir, integerBlock(openvdb::Coord(24, 31, 9)), unclipped, 0);
 }
 
 TEST(ResampleVdbFile, DoubleGridsFiltersAndSpacings)
 {
     const TempDir dir("oocresample");
-    auto d = openvdb::tools::createLevelSetSphere<openvdb::DoubleGrid>(20.0, openvdb::Vec3f(1.f, 2.f, -1.f), 0.5f);
-    d->setName("dball");
-    expectSameAsInMemory<openvdb::DoubleGrid>(dir, d, {}, 8);
+    const auto d = longBox<openvdb::DoubleGrid>(0.5);
+    expectSameAsInMemory<openvdb::DoubleGrid>(dir, d, {}, 256);
     ResampleOptions linear;
     linear.filter = ResampleFilter::Linear;
     linear.scale = 1.0;
-    expectSameAsInMemory<openvdb::DoubleGrid>(dir, d, linear, 24);
+    expectSameAsInMemory<openvdb::DoubleGrid>(dir, d, linear, 512);
     ResampleOptions nearest;
     nearest.filter = ResampleFilter::Nearest;
     nearest.scale = 2.0;
-    expectSameAsInMemory<openvdb::FloatGrid>(dir, integerBlock(openvdb::Coord(30, 12, 17)), nearest, 8);
+    expectSameAsInMemory<openvdb::FloatGrid>(dir, integerBlock(openvdb::Coord(330, 12, 17)), nearest, 256);
 }
 
 TEST(ResampleVdbFile, RefusesWhatItCannotResample)
@@ -129,14 +144,14 @@ TEST(ResampleVdbFile, RefusesWhatItCannotResample)
     EXPECT_CONTAINS(messageOf<openvdb::ValueError>([&] { resampleVdbFileToBcc(file, file.cartesian("wind"), dir.file("o.vdb"), opt); }),
         "holds vec3s values");
     EXPECT_CONTAINS(messageOf<openvdb::ValueError>([&] { file.cartesian("nothing"); }), "holds no Cartesian grid 'nothing'");
-    opt.slabWidth = 12;
+    opt.readWidth = 200;
     auto g = integerBlock(openvdb::Coord(9));
     writeVdb(dir.file("b.vdb"), {}, openvdb::GridCPtrVec{g});
     const VdbSlabReader block(dir.file("b.vdb"));
     EXPECT_CONTAINS(messageOf<openvdb::ValueError>([&] { resampleVdbFileToBcc(block, block.cartesian(""), dir.file("o.vdb"), opt); }),
-        "multiple of 8");
+        "multiple of 128");
     // Writing over the input is refused, and leaves it as it was.
-    opt.slabWidth = 0;
+    opt.readWidth = 0;
     const std::string before = readText(dir.file("b.vdb"));
     EXPECT_THROW(resampleVdbFileToBcc(block, block.cartesian(""), dir.file("b.vdb"), opt), openvdb::IoError);
     EXPECT_TRUE(readText(dir.file("b.vdb")) == before);

@@ -954,21 +954,33 @@ VdbSlabReader::VdbSlabReader(const std::string& path) : mPath(path)
     }
 }
 
-const VdbSlabReader::Volume& VdbSlabReader::volume(const std::string& name) const
+namespace {
+
+/// The item called @a name, or with an empty name the only one; else a ValueError that lists
+/// them ("VDB file 'f' holds no KIND 'x'; it holds 'a', 'b'").
+template <typename T>
+const T& namedOrOnly(const std::vector<T>& items, const std::string& name, const std::string& path, const std::string& kind)
 {
-    for (const Volume& v : mVolumes) {
-        if ((name.empty() && mVolumes.size() == 1) || v.name == name) return v;
+    for (const T& item : items) {
+        if ((name.empty() && items.size() == 1) || item.name == name) return item;
     }
     std::ostringstream os;
-    os << "VDB file '" << mPath << "' ";
-    if (mVolumes.empty()) {
-        os << "holds no BCC volume";
+    os << "VDB file '" << path << "' ";
+    if (items.empty()) {
+        os << "holds no " << kind;
     } else {
-        os << (name.empty() ? "holds " + std::to_string(mVolumes.size()) + " BCC volumes; name one:"
-                            : "holds no BCC volume '" + name + "'; it holds");
-        for (size_t i = 0; i < mVolumes.size(); ++i) os << (i ? ", '" : " '") << mVolumes[i].name << "'";
+        os << (name.empty() ? "holds " + std::to_string(items.size()) + " " + kind + "s; name one:"
+                            : "holds no " + kind + " '" + name + "'; it holds");
+        for (size_t i = 0; i < items.size(); ++i) os << (i ? ", '" : " '") << items[i].name << "'";
     }
     OPENVDB_THROW(openvdb::ValueError, os.str());
+}
+
+} // namespace
+
+const VdbSlabReader::Volume& VdbSlabReader::volume(const std::string& name) const
+{
+    return namedOrOnly(mVolumes, name, mPath, "BCC volume");
 }
 
 openvdb::CoordBBox VdbSlabReader::slabBox(int xmin, int xmax)
@@ -1023,19 +1035,7 @@ std::uint64_t VdbSlabReader::slabBytes(const CartesianGrid& g, int xmin, int xma
 
 const VdbSlabReader::CartesianGrid& VdbSlabReader::cartesian(const std::string& name) const
 {
-    for (const CartesianGrid& g : mCartesian) {
-        if ((name.empty() && mCartesian.size() == 1) || g.name == name) return g;
-    }
-    std::ostringstream os;
-    os << "VDB file '" << mPath << "' ";
-    if (mCartesian.empty()) {
-        os << "holds no Cartesian grid";
-    } else {
-        os << (name.empty() ? "holds " + std::to_string(mCartesian.size()) + " Cartesian grids; name one:"
-                            : "holds no Cartesian grid '" + name + "'; it holds");
-        for (size_t i = 0; i < mCartesian.size(); ++i) os << (i ? ", '" : " '") << mCartesian[i].name << "'";
-    }
-    OPENVDB_THROW(openvdb::ValueError, os.str());
+    return namedOrOnly(mCartesian, name, mPath, "Cartesian grid");
 }
 
 openvdb::GridPtrVec VdbSlabReader::readClipped(const std::vector<size_t>& gridIndices, int xmin, int xmax,

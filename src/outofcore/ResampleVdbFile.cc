@@ -9,6 +9,9 @@
 
 #include <algorithm>
 #include <chrono>
+#if defined(__GLIBC__)
+#include <malloc.h>
+#endif
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -18,9 +21,21 @@ namespace bccvdb {
 
 namespace {
 
+/// The lower internal nodes' width: reads of whole ones never split a node (VdbSlabReader::slabBox()).
+constexpr int kLowerNodeWidth = 128;
+
+/// Under a bound (max_memory=), which is checked against the resident set, what a read freed
+/// must go back to the system (glibc keeps it otherwise), as MeshVdbFile.cc does.
+void releaseFreedMemory()
+{
+#if defined(__GLIBC__)
+    if (maxMemory() != 0) malloc_trim(0);
+#endif
+}
+
 /// Output leaves made and handed to the writer at a time: their values are held only until the
 /// writer has spooled them.
-constexpr size_t kLeafBatch = 4096;
+constexpr size_t kLeafBatch = 1024;
 
 /// Adds the time it lives to a sum of seconds.
 struct Stopwatch {
@@ -57,85 +72,106 @@ OutOfCoreResampleResult resample(const VdbSlabReader& file, const VdbSlabReader:
     const ResampleOptions& ro = options.resample;
     const std::uint64_t room = memoryHeadroomBytes() / 2;
 
+    int width = options.readWidth;
+    if (width != 0 && (width % kLowerNodeWidth != 0 || width < 2 * kLowerNodeWidth)) {
+        OPENVDB_THROW(openvdb::ValueError, "the read width must be a multiple of 128 and at least 256, got " << width);
+    }
+
     // Pass 1: the summary of the whole grid, from disjoint reads of whole lower nodes.
     typename GridT::Ptr first; // a read's grid: the background, transform and metadata
     ResampleInputSummary whole;
     {
         Stopwatch watch(result.summarySeconds);
         Progress progress(ro.interrupter, "reading the grid's values");
-        int width = 4096;
-        const int lo = floorTo(g.bounds.min().x(), 128), hi = g.bounds.max().x();
-        while (width > 128 && file.slabBytes(g, lo, lo + width - 1) > room) width /= 2;
-        progress.beginStage(0.0, 1.0, std::uint64_t((hi - lo) / width + 1));
-        for (int x = lo; x <= hi; x += width) {
-            const typename GridT::Ptr part = readAs<TreeT>(file, g, x, x + width - 1);
-            result.mostReadBytes = std::max(result.mostReadBytes, file.slabBytes(g, x, x + width - 1));
-            ++result.reads;
-            whole.join(summarizeResampleInput(part->tree(), ro.threaded));
-            if (!first) first = part;
+        const int lo = floorTo(g.bounds.min().x(), kLowerNodeWidth), hi = g.bounds.max().x();
+        int step = width;
+        if (step == 0) {
+            for (step = 4096; step > kLowerNodeWidth; step /= 2) {
+                std::uint64_t most = 0;
+                for (int x = lo; x <= hi; x += step) most = std::max(most, file.slabBytes(g, x, x + step - 1));
+                if (most <= room) break;
+            }
+        }
+        progress.beginStage(0.0, 1.0, std::uint64_t((hi - lo) / step + 1));
+        for (int x = lo; x <= hi; x += step) {
+            {
+                const typename GridT::Ptr part = readAs<TreeT>(file, g, x, x + step - 1);
+                result.mostReadBytes = std::max(result.mostReadBytes, file.slabBytes(g, x, x + step - 1));
+                ++result.reads;
+                whole.join(summarizeResampleInput(part->tree(), ro.threaded));
+                if (!first) {
+                    first = part;
+                    first->clear(); // only its background, transform and metadata are kept
+                }
+            }
+            releaseFreedMemory();
             progress.advance();
         }
     }
     if (!whole.any) OPENVDB_THROW(openvdb::ValueError, what << " has no active voxels to resample");
     const BccLeafResampler<TreeT> resampler(ro, first->transform(), first->background(), whole);
     result.spacing = resampler.scale() * resampler.voxelSize();
+    result.inputActiveBox = whole.activeBox;
 
-    // Output indices along x that may get leaves: the reach of the active box, on both lattices.
+    // Output leaf columns along x that may get leaves: the reach of the active box, both lattices.
     const double s = resampler.scale();
     const double reach = (ro.filter == ResampleFilter::Kaiser ? ro.kaiserRadius : 1.0) + 1.0;
     const int out0 = floorTo(int(std::floor((whole.activeBox.min().x() - reach) / s)) - 2, 8);
     const int out1 = int(std::ceil((whole.activeBox.max().x() + reach) / s)) + 2;
-    auto readRange = [&](int x0, int width) {
-        std::pair<int, int> r(std::numeric_limits<int>::max(), std::numeric_limits<int>::lowest());
-        for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
-            const auto reach = resampler.inputReach(l, x0, x0 + width - 8);
-            r.first = std::min(r.first, reach.first);
-            r.second = std::max(r.second, reach.second);
-        }
-        return r;
+    // The input a column of leaves (origin x) reads, on either lattice.
+    auto columnReach = [&](int x) {
+        const auto p = resampler.inputReach(Lattice::Primary, x, x), q = resampler.inputReach(Lattice::Secondary, x, x);
+        return std::make_pair(std::min(p.first, q.first), std::max(p.second, q.second));
     };
-    int width = options.slabWidth;
-    if (width <= 0) {
-        for (width = 1024; width > 8; width /= 2) {
-            std::uint64_t most = 0;
-            for (int x = out0; x <= out1; x += width) {
-                const auto r = readRange(x, width);
-                most = std::max(most, file.slabBytes(g, r.first, r.second));
-            }
-            if (most <= room) break;
+    const int first0 = floorTo(columnReach(out0).first, kLowerNodeWidth);
+    // Windows start at first0 and step by (width - one lower node), so that every column's reach
+    // lies in one of them.
+    auto windowBytes = [&](int w) {
+        std::uint64_t most = 0;
+        for (int a = first0; a <= columnReach(out1).second; a += w - kLowerNodeWidth) {
+            most = std::max(most, file.slabBytes(g, a, a + w - 1));
         }
-    } else if (width % 8 != 0) {
-        OPENVDB_THROW(openvdb::ValueError, "the slab width must be a multiple of 8, got " << width);
+        return most;
+    };
+    if (width == 0) {
+        for (width = 4096; width > 2 * kLowerNodeWidth && windowBytes(width) > room; width /= 2) {}
     }
-    result.slabWidth = width;
+    result.readWidth = width;
 
-    // Pass 2: each slab's leaves from its read, to the writer.
+    // Pass 2: each window's columns of leaves, to the writer.
     BccGrid<TreeT> description = resampler.emptyOutput(*first);
     first.reset();
     BccVdbLeafWriter<TreeT> writer(vdbPath, description, g.gridClass == openvdb::GRID_LEVEL_SET, options.inputs);
     {
         Stopwatch watch(result.resampleSeconds);
         Progress progress(ro.interrupter, "resampling to BCC out of core");
-        progress.beginStage(0.0, 1.0, std::uint64_t((out1 - out0) / width + 1));
+        progress.beginStage(0.0, 1.0, std::uint64_t((out1 - out0) / 8 + 1));
         std::vector<std::unique_ptr<LeafT>> leaves;
-        for (int x = out0; x <= out1; x += width) {
-            const auto r = readRange(x, width);
-            const typename GridT::Ptr part = readAs<TreeT>(file, g, r.first, r.second);
-            result.mostReadBytes = std::max(result.mostReadBytes, file.slabBytes(g, r.first, r.second));
+        int x = out0;
+        for (int a = first0; x <= out1; a += width - kLowerNodeWidth) {
+            const int b = a + width - 1;
+            int xEnd = x;
+            while (xEnd <= out1 && columnReach(xEnd).second <= b) xEnd += 8;
+            if (xEnd == x) continue;
+            if (columnReach(x).first < a) {
+                OPENVDB_THROW(openvdb::ValueError, "resampling out of core: a column's reach is wider than a lower node");
+            }
+            typename GridT::Ptr part = readAs<TreeT>(file, g, a, b);
+            result.mostReadBytes = std::max(result.mostReadBytes, file.slabBytes(g, a, b));
             ++result.reads;
             ++result.slabs;
             for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
                 const int li = l == Lattice::Primary ? 0 : 1;
                 std::vector<openvdb::Coord> origins = resampler.candidates(part->tree(), l);
                 origins.erase(std::remove_if(origins.begin(), origins.end(),
-                                  [&](const openvdb::Coord& c) { return c.x() < x || c.x() > x + width - 1; }),
+                                  [&](const openvdb::Coord& c) { return c.x() < x || c.x() >= xEnd; }),
                     origins.end());
-                for (size_t b = 0; b < origins.size(); b += kLeafBatch) {
-                    const std::vector<openvdb::Coord> batch(
-                        origins.begin() + std::ptrdiff_t(b), origins.begin() + std::ptrdiff_t(std::min(origins.size(), b + kLeafBatch)));
+                for (size_t i = 0; i < origins.size(); i += kLeafBatch) {
+                    const std::vector<openvdb::Coord> batch(origins.begin() + std::ptrdiff_t(i),
+                        origins.begin() + std::ptrdiff_t(std::min(origins.size(), i + kLeafBatch)));
                     const std::uint64_t bytes = resampler.leavesBytes(batch);
                     std::ostringstream text;
-                    text << "resampling x " << x << " to " << x + width - 1 << " of " << what << " to BCC";
+                    text << "resampling x " << x << " to " << xEnd - 1 << " of " << what << " to BCC";
                     checkAllocation(bytes, text.str());
                     result.mostLeafBytes = std::max(result.mostLeafBytes, bytes);
                     progress.check();
@@ -151,7 +187,11 @@ OutOfCoreResampleResult resample(const VdbSlabReader& file, const VdbSlabReader:
                     }
                 }
             }
-            progress.advance();
+            part.reset();
+            leaves.clear();
+            releaseFreedMemory();
+            progress.advance(std::uint64_t((xEnd - x) / 8));
+            x = xEnd;
         }
     }
     result.topologyBytes = writer.heldBytes();
@@ -172,9 +212,11 @@ OutOfCoreResampleResult resampleVdbFileToBcc(const VdbSlabReader& file, const Vd
     inputs.push_back(file.path());
     OutOfCoreResampleOptions opt = options;
     opt.inputs = inputs;
-    if (g.valueType == "double") return resample<openvdb::DoubleTree>(file, g, vdbPath, opt);
-    if (g.valueType == "float" || g.valueType == "int32" || g.valueType == "int64") {
-        return resample<openvdb::FloatTree>(file, g, vdbPath, opt);
+    if (g.valueType == "double" || g.valueType == "float" || g.valueType == "int32" || g.valueType == "int64") {
+        const OutOfCoreResampleResult r = g.valueType == "double" ? resample<openvdb::DoubleTree>(file, g, vdbPath, opt)
+                                                                  : resample<openvdb::FloatTree>(file, g, vdbPath, opt);
+        releaseFreedMemory(); // the writer's topology, for what runs next under the bound
+        return r;
     }
     OPENVDB_THROW(openvdb::ValueError, "Cartesian grid '" << g.name << "' of '" << file.path() << "' holds "
                                                           << g.valueType

@@ -1028,14 +1028,20 @@ BccGrid<TreeT> resampleToBcc(const openvdb::Grid<TreeT>& input, const ResampleOp
     using LeafT = typename TreeT::LeafNodeType;
     const TreeT& in = input.tree();
     // The plan needs only the clip box; the values' pass waits until the plan fits.
-    BccLeafResampler<TreeT> resampler(options, input.transform(), in.background(), boxOnlySummary(input));
+    ResampleInputSummary whole = boxOnlySummary(input);
+    BccLeafResampler<TreeT> resampler(options, input.transform(), in.background(), whole);
     const BccPlan plan = planResampleToBcc(input, resampler);
     checkAllocation(plan.peakBytes,
         "resampling " + gridText(input.getName(), input.evalActiveVoxelBoundingBox(), "voxels") +
             " to BCC");
 
     Progress progress(options.interrupter, "resampling to BCC");
-    const ResampleInputSummary whole = summarizeResampleInput(in, options.threaded);
+    // The values' part of the summary (the box is the plan's).
+    const InputStats<TreeT> stats = activeValueStats(in, options.threaded);
+    whole.any = whole.any && stats.any;
+    whole.allInteger = stats.allInteger;
+    whole.min = stats.min;
+    whole.max = stats.max;
     BccGrid<TreeT> out = resampler.emptyOutput(input);
     if (!whole.any) return out;
     resampler = BccLeafResampler<TreeT>(options, input.transform(), in.background(), whole);

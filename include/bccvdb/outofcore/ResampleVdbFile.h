@@ -2,9 +2,10 @@
 // file, slab by slab (issue 14; docs/regions.md, "Out of core"). The file is checked once
 // (VdbSlabReader.h). A first pass reads it slab by slab for what the resampling needs of the
 // whole (ResampleInputSummary: the active box that fixes the clip, the range and integrality of
-// the values that fix the rounding). The second reads, for each slab of output leaves along x,
-// the input within the kernel's reach of it, makes the leaves (BccLeafResampler.h) and hands them
-// to a BccVdbLeafWriter, which keeps only their topology. The file reads back as the one
+// the values that fix the rounding). The second reads the input again in windows of whole lower
+// nodes (128 indices along x) that overlap by one lower node, and makes from each window the
+// output leaves whose kernel reach (under 128 indices) it is the first to hold
+// (BccLeafResampler.h); they go to a BccVdbLeafWriter, which keeps only their topology. The file reads back as the one
 // writeVdb() writes for resampleToBcc() of the whole grid: the same leaves, values, tiles and
 // metadata. The memory is the trees' topology, one slab's read and a batch of leaves.
 //
@@ -29,20 +30,22 @@ struct OutOfCoreResampleOptions {
     /// As for resampleToBcc(): filter, spacing, rounding, clipping, threads; the interrupter is
     /// asked as each slab is read and made, and while the file is written.
     ResampleOptions resample;
-    /// Output indices per slab along x (a multiple of 8); 0 picks the widest of 1024, 512, ...,
-    /// 8 whose read is expected to fit in half of the memory that may be used (MemoryBudget.h).
-    int slabWidth = 0;
+    /// Input indices per read along x: a multiple of 128, at least 256; 0 picks the widest of
+    /// 4096, 2048, ..., 256 whose reads are expected to fit in half of the memory that may be
+    /// used (MemoryBudget.h).
+    int readWidth = 0;
     std::vector<std::string> inputs; ///< files being read, never overwritten (the .vdb always)
 };
 
 /// @brief What resampleVdbFileToBcc() did.
 struct OutOfCoreResampleResult {
     double spacing = 0.0;                 ///< T of the BCC volume written
+    openvdb::CoordBBox inputActiveBox;    ///< of the Cartesian grid's active voxels and tiles
     std::uint64_t leaves[2] = {0, 0};     ///< per lattice (Lattice order)
     std::uint64_t samples[2] = {0, 0};    ///< active samples per lattice
     openvdb::CoordBBox activeBox[2];      ///< of the active samples, per lattice
-    size_t slabs = 0, reads = 0;          ///< output slabs; reads of the file (both passes)
-    int slabWidth = 0;
+    size_t slabs = 0, reads = 0;          ///< windows that made leaves; reads of the file (both passes)
+    int readWidth = 0;                    ///< input indices per read
     std::uint64_t mostReadBytes = 0;      ///< the largest read (VdbSlabReader::slabBytes())
     std::uint64_t mostLeafBytes = 0;      ///< the largest batch of leaves (BccLeafResampler::leavesBytes())
     std::uint64_t topologyBytes = 0;      ///< the writer's trees and records at the end
