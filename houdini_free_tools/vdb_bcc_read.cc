@@ -109,6 +109,9 @@ bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
         t.cartesianFile = file;
         state.volumes.push_back(std::move(t));
     }
+    // The BCC volumes last, so that one stays current (-mesh) when there are both.
+    std::stable_partition(state.volumes.begin() + std::ptrdiff_t(firstVolume), state.volumes.end(),
+        [](const ToolVolume& t) { return !t.outOfCore; });
     std::cout << "read " << path << " out of core: " << chosen.size() << " BCC volume(s) and " << grids.size()
               << " Cartesian grid(s) that would take " << formatBytes(whole) << " in memory"
               << (mode == "on" ? "" : ", more than a quarter of the " + formatBytes(room) + " that may be used")
@@ -205,6 +208,7 @@ void readRaw(const Action& a, ToolState& state, const std::string& path)
 void actionRead(const Action& a, ToolState& state)
 {
     if (a.files.size() != 1) throw UsageError("-read takes exactly one file");
+    state.deferredResample.reset(); // a -tobcc before is for the volume that was current then
     const std::string path = a.files[0];
     if (!fs::exists(path)) throw openvdb::IoError("cannot read " + path + ": no such file");
     state.inputs.push_back(path);

@@ -37,6 +37,7 @@ void actionToBcc(const Action& a, ToolState& state)
     if (!v.cartesian) throw UsageError("-tobcc: the current volume has no Cartesian grid");
     const ProgressLabel label(state, v.name);
     const auto t0 = std::chrono::steady_clock::now();
+    state.deferredResample.reset();
     resampleVolumeToBcc(v, resampleOptions(a, state));
     std::cout << "tobcc " << v.name << ": " << dimsText(v.cartesian->evalActiveVoxelBoundingBox())
               << " -> " << bccDimsText(*v.bcc) << " (T = " << v.bcc->spacing() << ", " << v.bccSource << ", "

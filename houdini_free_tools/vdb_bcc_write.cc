@@ -93,7 +93,10 @@ void writeDeferredResample(const Action& a, ToolState& state, const std::string&
               << formatBytes(r.spoolBytes) << "; seconds summarizing " << r.summarySeconds << ", resampling "
               << r.resampleSeconds << ", writing " << r.writeSeconds << "\n";
     std::cout << "wrote " << path << ": 1 BCC volume(s), 0 Cartesian grid(s) (" << r.leaves[0] << " + " << r.leaves[1]
-              << " leaves, " << r.samples[0] << " + " << r.samples[1] << " active samples)\n";
+              << " leaves, " << r.samples[0] << " + " << r.samples[1] << " active samples"
+              << (a.get("lattice", "both") == "both" ? "; the Cartesian grid stays in " + d.file->path() + ", read out of core"
+                                                     : std::string())
+              << ")\n";
     const std::string name = d.volume;
     state.deferredResample.reset();
     // The volume written is read out of core from here on (-mesh ... -write FILE.ply).

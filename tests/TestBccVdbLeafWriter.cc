@@ -78,6 +78,24 @@ TEST(BccVdbLeafWriter, LevelSetReadsBackAsTheFilledVolume)
     EXPECT_EQ(dir.names(), (std::set<std::string>{"whole.vdb", "leaves.vdb"}));
 }
 
+TEST(BccVdbLeafWriter, ALevelSetWithANegativeBackgroundIsCodedAgainstTheFilledOne)
+{
+    // The fill makes the background |b|: the leaves' inactive values must be coded against it.
+    const TempDir dir("leafwriter");
+    BccFloatGrid sphere = createBccLevelSetSphere(12.0, openvdb::Vec3d(0.0), 1.0);
+    for (Lattice l : {Lattice::Primary, Lattice::Secondary}) {
+        openvdb::FloatTree& t = sphere.grid(l).tree();
+        t.root().setBackground(-t.background(), /*updateChildNodes=*/false);
+    }
+    const BccFloatGrid raw = unfilled(sphere);
+    BccFloatGrid reference = raw.deepCopy();
+    signedFloodFill(reference);
+    EXPECT_GT(reference.primary().background(), 0.f);
+    writeVdb(dir.file("whole.vdb"), std::vector<BccFloatGrid>{reference});
+    writeLeafByLeaf(raw, dir.file("leaves.vdb"), /*fill=*/true, 5);
+    expectSameVdbFiles<openvdb::FloatGrid>(dir.file("whole.vdb"), dir.file("leaves.vdb"));
+}
+
 TEST(BccVdbLeafWriter, FogAndDoubleVolumesAsWritten)
 {
     const TempDir dir("leafwriter");

@@ -113,6 +113,24 @@ TEST(ResampleVdbFile, IntegerDataRoundsAndClampsToTheWholeRange)
     expectSameAsInMemory<openvdb::FloatGrid>(dir, integerBlock(openvdb::Coord(24, 31, 9)), unclipped, 0);
 }
 
+TEST(ResampleVdbFile, IntegerGridsResampleAsTheirFloatCopy)
+{
+    // An int32 grid resamples as float, as the tool converts it (toFloatGrid).
+    const TempDir dir("oocresample");
+    const auto block = integerBlock(openvdb::Coord(300, 9, 11));
+    auto ints = openvdb::Int32Grid::create(0);
+    ints->setName("ints");
+    for (auto it = block->cbeginValueOn(); it; ++it) ints->tree().setValueOn(it.getCoord(), int(*it));
+    writeVdb(dir.file("in.vdb"), {}, openvdb::GridCPtrVec{ints});
+    const auto whole = resampleToBcc(*toFloatGrid(ints));
+    writeVdb(dir.file("whole.vdb"), std::vector<BccFloatGrid>{whole});
+    const VdbSlabReader file(dir.file("in.vdb"));
+    OutOfCoreResampleOptions opt;
+    opt.readWidth = 256;
+    resampleVdbFileToBcc(file, file.cartesian("ints"), dir.file("slabs.vdb"), opt);
+    expectSameVdbFiles<openvdb::FloatGrid>(dir.file("whole.vdb"), dir.file("slabs.vdb"));
+}
+
 TEST(ResampleVdbFile, DoubleGridsFiltersAndSpacings)
 {
     const TempDir dir("oocresample");

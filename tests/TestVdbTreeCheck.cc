@@ -17,6 +17,8 @@
 #include <blosc.h>
 #include <gtest/gtest.h>
 
+#include <openvdb/tools/LevelSetSphere.h>
+
 #include <cstdint>
 #include <cstring>
 #include <fstream>
@@ -237,6 +239,24 @@ TEST(VdbTreeCheck, TheWalksNodeCountsAreTheTreesAndBoundTheirMemory)
         EXPECT_EQ(layout.trees[k].nodes.lowers, perLevel[1]) << grids[k]->getName();
         EXPECT_EQ(layout.trees[k].nodes.uppers, perLevel[2]) << grids[k]->getName();
         EXPECT_GE(layout.trees[k].heapBytes, t.memUsage()) << grids[k]->getName();
+        // The active box from the leaves' value masks is OpenVDB's (bool and mask leaves whole).
+        const openvdb::CoordBBox active = grids[k]->evalActiveVoxelBoundingBox();
+        if (grids[k]->isType<openvdb::BoolGrid>() || grids[k]->isType<openvdb::MaskGrid>()) {
+            EXPECT_TRUE(layout.trees[k].activeBounds.isInside(active)) << grids[k]->getName();
+        } else {
+            EXPECT_EQ(layout.trees[k].activeBounds, active) << grids[k]->getName();
+        }
+    }
+    {
+        // A level set with tiles inside, an active tile far off and a leaf with one voxel on.
+        auto s = openvdb::tools::createLevelSetSphere<openvdb::FloatGrid>(30.f, openvdb::Vec3f(3.f, -7.f, 1.f), 1.f);
+        const std::string q = dir.file("sphere.vdb");
+        openvdb::io::File(q).write(openvdb::GridPtrVec{s});
+        EXPECT_EQ(checkFile(q).trees.at(0).activeBounds, s->evalActiveVoxelBoundingBox());
+        s->tree().addTile(1, Coord(-1024, 512, 0), 2.f, true);
+        s->tree().setValueOn(Coord(-2000, 3, 1999), 1.f);
+        openvdb::io::File(q).write(openvdb::GridPtrVec{s});
+        EXPECT_EQ(checkFile(q).trees.at(0).activeBounds, s->evalActiveVoxelBoundingBox());
     }
     // Read, the same file is the same grids.
     const VdbContents c = readVdb(p);

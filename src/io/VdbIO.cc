@@ -796,6 +796,7 @@ std::string VdbSlabReader::serialize() const
         w.text(g.valueType);
         putTransform(w, *g.transform);
         w.put(g.bounds);
+        w.put(g.activeBox);
         putColumns(w, g.leafColumns);
         w.put(g.nodes);
         w.put(g.wholeBytes);
@@ -835,6 +836,7 @@ VdbSlabReader VdbSlabReader::deserialize(const std::string& bytes)
         g.valueType = r.text();
         g.transform = getTransform(r);
         g.bounds = r.get<openvdb::CoordBBox>();
+        g.activeBox = r.get<openvdb::CoordBBox>();
         g.leafColumns = getColumns(r, bytes.size());
         g.nodes = r.get<TreeNodeCounts>();
         g.wholeBytes = r.get<std::uint64_t>();
@@ -927,6 +929,7 @@ VdbSlabReader::VdbSlabReader(const std::string& path) : mPath(path)
         g.valueType = grids[i]->valueType();
         g.transform = grids[i]->transform().copy();
         g.bounds = trees[i].bounds;
+        g.activeBox = trees[i].activeBounds;
         g.leafColumns = trees[i].leafColumns;
         g.nodes = trees[i].nodes;
         g.wholeBytes = trees[i].heapBytes;
@@ -1275,6 +1278,8 @@ struct SpoolReader {
 
 template <typename TreeT> struct BccVdbLeafWriter<TreeT>::Impl {
     using MaskT = typename LeafT::NodeMaskType;
+    /// Leaves added between two checks of the topology's memory.
+    static constexpr std::uint64_t kCheckedLeaves = 4096;
     /// One leaf in the spool: where its bytes are, and what the file's metadata and the tiles'
     /// fill need of its values.
     struct Record {
@@ -1370,7 +1375,9 @@ template <typename TreeT> void BccVdbLeafWriter<TreeT>::add(Lattice l, std::uniq
                                                                         << latticeName(l) << " lattice came twice");
     }
     if (m.fill) openvdb::tools::SignedFloodFillOp<TreeT>(m.outside, m.inside)(*leaf);
-    const ValueT background = tree.background();
+    // The background the file will have: after a fill, the outside value (|background|), which
+    // the fill makes the root's, and against which the leaf's inactive values are coded.
+    const ValueT background = m.fill ? m.outside : tree.background();
     const bool toHalf = m.volume->grid(l).saveFloatAsHalf();
     typename Impl::Record r;
     r.origin = leaf->origin();
@@ -1400,7 +1407,18 @@ template <typename TreeT> void BccVdbLeafWriter<TreeT>::add(Lattice l, std::uniq
     // The tree keeps the leaf without its values.
     typename LeafT::Buffer none(openvdb::PartialCreate(), background);
     leaf->swap(none);
-    m.records[l == Lattice::Primary ? 0 : 1].push_back(r);
+    // What the topology and records grow by is checked as it grows (MemoryBudget.h): the records
+    // when their array doubles, the leaves every kCheckedLeaves.
+    std::vector<typename Impl::Record>& records = m.records[l == Lattice::Primary ? 0 : 1];
+    if (records.size() == records.capacity()) {
+        checkAllocation(std::max<std::uint64_t>(records.capacity(), 1024) * 2 * sizeof(r),
+            "the leaf records of '" + m.path + "'");
+    }
+    if (leaves() % Impl::kCheckedLeaves == 0) {
+        checkAllocation(Impl::kCheckedLeaves * (sizeof(LeafT) + kMallocOverheadBytes),
+            "the topology of '" + m.path + "' (" + std::to_string(leaves()) + " leaves so far)");
+    }
+    records.push_back(r);
     tree.addLeaf(leaf.release());
 }
 

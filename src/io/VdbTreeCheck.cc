@@ -125,6 +125,7 @@ public:
         TreeWalk w;
         w.nodes = mCounts;
         w.bounds = mBounds;
+        w.activeBounds = mActive;
         w.leafColumns.assign(mColumns.begin(), mColumns.end());
         w.heapBytes = treeBytes<TreeT>(mCounts);
         w.valueType = openvdb::typeNameAsString<ValueT>();
@@ -221,7 +222,10 @@ private:
                 refuse(node(), ": the active flag at byte ", activeAt, " is ", int(active),
                     ", not a bool (0 or 1)");
             }
-            if (active) mBounds.expand(openvdb::CoordBBox::createCube(o, int(UpperT::DIM)));
+            if (active) {
+                mBounds.expand(openvdb::CoordBBox::createCube(o, int(UpperT::DIM)));
+                mActive.expand(openvdb::CoordBBox::createCube(o, int(UpperT::DIM)));
+            }
         }
         for (uint32_t i = 0; i < children; ++i) {
             const uint64_t originAt = mC.pos();
@@ -280,6 +284,7 @@ private:
         compressedValues(UpperT::NUM_VALUES, values);
         values.forEachOn([&](Index n) {
             mBounds.expand(openvdb::CoordBBox::createCube(childOrigin<UpperT>(origin, n), int(LowerT::DIM)));
+            mActive.expand(openvdb::CoordBBox::createCube(childOrigin<UpperT>(origin, n), int(LowerT::DIM)));
         });
         u.children.forEachOn([&](Index n) {
             const Coord lower = childOrigin<UpperT>(origin, n);
@@ -299,6 +304,7 @@ private:
             });
             lowerValues.forEachOn([&](Index m) {
                 mBounds.expand(openvdb::CoordBBox::createCube(childOrigin<LowerT>(lower, m), int(LeafT::DIM)));
+                mActive.expand(openvdb::CoordBBox::createCube(childOrigin<LowerT>(lower, m), int(LeafT::DIM)));
             });
             for (Index k = 0; k < LowerT::DIM / LeafT::DIM; ++k) {
                 if (perColumn[k]) mColumns[(lower.x() >> LeafT::TOTAL) + int(k)] += perColumn[k];
@@ -341,10 +347,37 @@ private:
                     coordText(stored), ", not where its parent puts it");
             }
             if (isBool) mC.skip(LeafMask::kBytes, mWhere, "bool leaf's values");
+            mActive.expand(openvdb::CoordBBox::createCube(origin, int(LeafT::DIM)));
         } else {
             const LeafMask values = mask<LeafMask>("leaf value mask");
+            expandByActiveVoxels(origin, values);
             compressedValues(LeafT::SIZE, values);
         }
+    }
+
+    /// mActive grown by the on bits of a leaf's value mask: word x holds (y, z) at bit 8y + z.
+    void expandByActiveVoxels(const Coord& origin, const LeafMask& values)
+    {
+        uint64_t any = 0;
+        int x0 = 8, x1 = -1;
+        for (int x = 0; x < 8; ++x) {
+            if (!values.words[size_t(x)]) continue;
+            any |= values.words[size_t(x)];
+            x0 = std::min(x0, x);
+            x1 = x;
+        }
+        if (!any) return;
+        int y0 = 8, y1 = -1;
+        uint64_t zs = 0;
+        for (int y = 0; y < 8; ++y) {
+            const uint64_t row = (any >> (8 * y)) & 0xff;
+            if (!row) continue;
+            y0 = std::min(y0, y);
+            y1 = y;
+            zs |= row;
+        }
+        const int z0 = __builtin_ctzll(zs), z1 = 63 - __builtin_clzll(zs);
+        mActive.expand(openvdb::CoordBBox(origin + Coord(x0, y0, z0), origin + Coord(x1, y1, z1)));
     }
 
     // ----- values, as io::readCompressedValues reads them
@@ -496,7 +529,7 @@ private:
     TreeNodeCounts mCounts;
     const char* mNodeKind = "root";
     Coord mOrigin;
-    openvdb::CoordBBox mBounds;
+    openvdb::CoordBBox mBounds, mActive;
     std::map<int, std::uint64_t> mColumns;
 };
 

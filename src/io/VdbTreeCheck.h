@@ -32,6 +32,9 @@ struct TreeWalk {
     /// Every leaf's and every active tile's voxels (index space), a box that holds the active
     /// ones; empty for a tree of neither.
     openvdb::CoordBBox bounds;
+    /// The active voxels' and active tiles' box, exact (as Tree::evalActiveVoxelBoundingBox),
+    /// from the leaves' value masks; bool and mask leaves count whole. Empty when none is active.
+    openvdb::CoordBBox activeBounds;
     /// Leaves per column of leaves along x: (origin x >> 3, leaves), ascending; what reading
     /// a slab of the tree holds (VdbSlabReader).
     std::vector<std::pair<int, std::uint64_t>> leafColumns;

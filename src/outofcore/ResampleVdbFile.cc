@@ -3,6 +3,7 @@
 #include <bccvdb/outofcore/ResampleVdbFile.h>
 
 #include <bccvdb/core/MemoryBudget.h>
+#include <bccvdb/io/AtomicFile.h>
 #include <bccvdb/io/BccVdbLeafWriter.h>
 #include <bccvdb/io/VdbIO.h>
 #include <bccvdb/resample/BccLeafResampler.h>
@@ -68,8 +69,9 @@ OutOfCoreResampleResult resample(const VdbSlabReader& file, const VdbSlabReader:
     using LeafT = typename TreeT::LeafNodeType;
     OutOfCoreResampleResult result;
     const std::string what = "Cartesian grid '" + g.name + "' of '" + file.path() + "'";
-    if (g.bounds.empty()) OPENVDB_THROW(openvdb::ValueError, what << " has no active voxels to resample");
+    if (g.activeBox.empty()) OPENVDB_THROW(openvdb::ValueError, what << " has no active voxels to resample");
     const ResampleOptions& ro = options.resample;
+    AtomicFile::checkNotAnInput(vdbPath, options.inputs); // before any reading
     const std::uint64_t room = memoryHeadroomBytes() / 2;
 
     int width = options.readWidth;
@@ -77,7 +79,10 @@ OutOfCoreResampleResult resample(const VdbSlabReader& file, const VdbSlabReader:
         OPENVDB_THROW(openvdb::ValueError, "the read width must be a multiple of 128 and at least 256, got " << width);
     }
 
-    // Pass 1: the summary of the whole grid, from disjoint reads of whole lower nodes.
+    // Pass 1: the summary of the whole grid. The active box is the file check's (exact, from the
+    // leaves' value masks); the values' range and integrality come from disjoint reads of whole
+    // lower nodes, until the rounding is known to be off (a value that is no integer, or no
+    // rounding asked for) or every read has been made.
     typename GridT::Ptr first; // a read's grid: the background, transform and metadata
     ResampleInputSummary whole;
     {
@@ -106,9 +111,14 @@ OutOfCoreResampleResult resample(const VdbSlabReader& file, const VdbSlabReader:
             }
             releaseFreedMemory();
             progress.advance();
+            const bool roundingOff = ro.integerValues == IntegerValues::No ||
+                                     (ro.integerValues == IntegerValues::Detect && whole.any && !whole.allInteger);
+            if (roundingOff) break;
         }
     }
-    if (!whole.any) OPENVDB_THROW(openvdb::ValueError, what << " has no active voxels to resample");
+    if (g.activeBox.empty()) OPENVDB_THROW(openvdb::ValueError, what << " has no active voxels to resample");
+    whole.any = true;
+    whole.activeBox = g.activeBox;
     const BccLeafResampler<TreeT> resampler(ro, first->transform(), first->background(), whole);
     result.spacing = resampler.scale() * resampler.voxelSize();
     result.inputActiveBox = whole.activeBox;

@@ -51,6 +51,8 @@ public:
         std::string valueType;  ///< as OpenVDB names it: "float", "double", "int32", ...
         openvdb::math::Transform::ConstPtr transform;
         openvdb::CoordBBox bounds; ///< holds every leaf and active tile; empty when there are none
+        /// The active voxels' and tiles' box, exact (Grid::evalActiveVoxelBoundingBox()); empty when none is
+        openvdb::CoordBBox activeBox;
         std::vector<std::pair<int, std::uint64_t>> leafColumns; ///< as Volume::leafColumns
         TreeNodeCounts nodes;
         std::uint64_t wholeBytes = 0; ///< the heap its tree takes when read whole
