@@ -19,10 +19,11 @@ namespace {
 
 void readInMemory(const Action& a, ToolState& state, const std::string& path, VdbContents contents);
 
-/// With outofcore=on, or =auto (the default) when the file's BCC volumes and Cartesian grids
-/// would take more than a quarter of the memory that may be used: they stay in the file, the
-/// volumes to be meshed slab by slab (MeshVdbFile.h), the grids to be resampled to BCC slab by
-/// slab (ResampleVdbFile.h). True when the file has been read (out of core, or, being small, whole);
+/// With outofcore=on, or =auto (the default) when the file's BCC volumes would take more than a
+/// quarter of the memory that may be used, or its Cartesian grids more than half (out of core,
+/// only -tobcc works on them, so they stay in memory while most actions still fit): they stay in
+/// the file, the volumes to be meshed slab by slab (MeshVdbFile.h), the grids to be resampled to
+/// BCC slab by slab (ResampleVdbFile.h). True when the file has been read (out of core, or, being small, whole);
 /// false when the caller is to read it whole.
 bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
 {
@@ -40,13 +41,13 @@ bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
                 VdbContents contents = readVdb(path);
                 // Values packed far more than usual (constant leaves, zip) can still take more
                 // than the quarter: then out of core, as a larger file would go.
-                std::uint64_t held = 0;
+                std::uint64_t held = 0, grids = 0;
                 for (size_t b = 0; b < contents.bcc.size(); ++b) {
                     held += contents.bcc[b].memUsage();
                     if (contents.bccDouble[b]) held += contents.bccDouble[b]->memUsage();
                 }
-                for (const openvdb::GridBase::Ptr& g : contents.cartesian) held += g->memUsage();
-                if (held <= room / 4) {
+                for (const openvdb::GridBase::Ptr& g : contents.cartesian) grids += g->memUsage();
+                if (held <= room / 4 && grids <= room / 2) {
                     readInMemory(a, state, path, std::move(contents));
                     return true;
                 }
@@ -63,7 +64,7 @@ bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
         return false; // readVdb says what is wrong, or reads what the slab reader cannot
     }
     const std::string want = a.get("grid");
-    std::uint64_t whole = 0;
+    std::uint64_t whole = 0, wholeGrids = 0;
     std::vector<const VdbSlabReader::Volume*> chosen;
     for (const VdbSlabReader::Volume& v : file->volumes()) {
         if (!want.empty() && v.name != want) continue;
@@ -81,9 +82,11 @@ bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
             continue; // grids read out of core are found by name: one of two namesakes would be lost
         }
         grids.push_back(&g);
-        whole = saturatingAdd(whole, g.wholeBytes);
+        wholeGrids = saturatingAdd(wholeGrids, g.wholeBytes);
     }
-    if (mode == "auto" && ((chosen.empty() && grids.empty()) || whole <= room / 4)) return false;
+    if (mode == "auto" && ((chosen.empty() && grids.empty()) || (whole <= room / 4 && wholeGrids <= room / 2))) {
+        return false;
+    }
     if (chosen.empty() && grids.empty()) {
         throw openvdb::ValueError(path + " has no BCC volume or scalar grid" +
                                   (want.empty() ? "" : " named '" + want + "'") + " to read out of core");
@@ -113,8 +116,9 @@ bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
     std::stable_partition(state.volumes.begin() + std::ptrdiff_t(firstVolume), state.volumes.end(),
         [](const ToolVolume& t) { return !t.outOfCore; });
     std::cout << "read " << path << " out of core: " << chosen.size() << " BCC volume(s) and " << grids.size()
-              << " Cartesian grid(s) that would take " << formatBytes(whole) << " in memory"
-              << (mode == "on" ? "" : ", more than a quarter of the " + formatBytes(room) + " that may be used")
+              << " Cartesian grid(s) that would take " << formatBytes(whole) << " and " << formatBytes(wholeGrids)
+              << " in memory"
+              << (mode == "on" ? "" : ", more than a quarter (volumes) or half (grids) of the " + formatBytes(room) + " that may be used")
               << "; volumes are meshed slab by slab (-mesh ... -write FILE.ply), grids resampled slab by slab "
                  "(-tobcc ... -write FILE.vdb)";
     if (file->cartesianGrids() > grids.size()) {
@@ -229,8 +233,9 @@ const ActionRegistration registration{10,
             numberOption("spacing", "voxel size h, or BCC spacing T, in world units (1)"),
             {"grid", "read only the volume or grid of this name", {}, {}},
             choiceOption("outofcore",
-                "a .vdb's BCC volumes left in the file and meshed slab by slab: on, off, or auto when "
-                "they would take more than a quarter of the memory that may be used (auto)",
+                "a .vdb's BCC volumes (meshed slab by slab) and scalar grids (resampled to BCC slab by slab) "
+                "left in the file: on, off, or auto when the volumes would take more than a quarter of the "
+                "memory that may be used, or the grids more than half (auto)",
                 {"auto", "on", "off"})},
         true},
     actionRead};
