@@ -29,6 +29,7 @@
 #include <bccvdb/io/VdbIO.h>
 #include <bccvdb/io/VdbSlabReader.h>
 #include <bccvdb/outofcore/MeshVdbFile.h>
+#include <bccvdb/outofcore/ResampleVdbFile.h>
 #include <bccvdb/resample/Resample.h>
 
 #include "ToolArgs.h" // closestMatch: the tool's "did you mean"
@@ -926,6 +927,44 @@ samples; 1 for twice the samples), within [1/8, 8]; spacing > 0 gives T in world
 Primary sample (0, 0, 0) lies at voxel (0, 0, 0); a dense X x Y x Z grid gives
 floor(X/s) x floor(Y/s) x floor(2Z/s) in the Eq. 7 layout (64^3 -> 45 x 45 x 90). Integer-valued
 input gives integer output (rounded and clamped).)doc");
+
+    m.def(
+        "to_bcc_file",
+        [](const std::string& vdbPath, const std::string& outPath, const std::string& grid, const std::string& filter,
+            double scale, double spacing, int readWidth) {
+            if (!std::filesystem::exists(vdbPath))
+                throw openvdb::IoError("cannot read " + vdbPath + ": no such file");
+            OutOfCoreResampleOptions o;
+            o.resample = resampleOptions(filter, scale, spacing);
+            o.readWidth = readWidth;
+            const OutOfCoreResampleResult r = heavy([&](Interrupter* i) {
+                o.resample.interrupter = i;
+                const VdbSlabReader file(vdbPath);
+                return resampleVdbFileToBcc(file, file.cartesian(grid), outPath, o);
+            });
+            py::dict d;
+            d["spacing"] = r.spacing;
+            d["leaves"] = py::make_tuple(r.leaves[0], r.leaves[1]);
+            d["samples"] = py::make_tuple(r.samples[0], r.samples[1]);
+            d["reads"] = r.reads;
+            d["read_width"] = r.readWidth;
+            d["largest_read_bytes"] = r.mostReadBytes;
+            d["topology_bytes"] = r.topologyBytes;
+            d["seconds"] = r.summarySeconds + r.resampleSeconds + r.writeSeconds;
+            return d;
+        },
+        py::arg("vdb_path"), py::arg("out_path"), py::arg("grid") = "", py::arg("filter") = "kaiser",
+        py::arg("scale") = kOptimalBccScale, py::arg("spacing") = 0.0, py::arg("read_width") = 0,
+        R"doc(Resample a Cartesian grid of a .vdb file to a BCC .vdb file slab by slab, for grids larger than memory.
+
+The file written is the one write() writes for to_bcc() of the whole grid (the same grids,
+metadata, topology and values); memory is the trees' topology, one read and a batch of leaves.
+grid: the grid's name (empty: the file's only Cartesian grid); filter, scale, spacing as to_bcc();
+read_width: input indices per read along x (a multiple of 128, at least 256; 0: chosen from the
+memory bound, set_max_memory()). Returns a dict: 'spacing', 'leaves' and 'samples' (primary,
+secondary), 'reads', 'read_width', 'largest_read_bytes', 'topology_bytes', 'seconds'. Nothing is
+under out_path until it is all written. Raises OSError for a missing or damaged file or a failed
+write, MemoryError when a read does not fit, ValueError for a grid it cannot resample.)doc");
 
     m.def(
         "to_cartesian",

@@ -254,6 +254,28 @@ def test_vdb_round_trip_keeps_everything(ml28, tmp_path):
     assert [i.name for i in bccvdb.read(path)] == ["ball"]
 
 
+def test_to_bcc_file_writes_what_to_bcc_and_write_write(tmp_path):
+    # A long integer block through several reads: the file read back is to_bcc()'s volume.
+    x, y, z = np.meshgrid(np.arange(400), np.arange(9), np.arange(7), indexing="ij")
+    a = np.floor(127.5 + 127.5 * np.sin(0.05 * x) * np.cos(0.3 * y + 0.2 * z)).astype(np.float32)
+    grid = bccvdb.from_array(a, 1.0, name="bar")
+    src = str(tmp_path / "bar.vdb")
+    bccvdb.write(src, grid)
+    whole = bccvdb.to_bcc(grid)
+    out = str(tmp_path / "bar_bcc.vdb")
+    s = bccvdb.to_bcc_file(src, out, read_width=256)
+    assert s["reads"] >= 3 and s["read_width"] == 256
+    (v,) = bccvdb.read(out)
+    assert v.name == "bar"
+    np.testing.assert_array_equal(v.primary_array(), whole.primary_array())
+    np.testing.assert_array_equal(v.secondary_array(), whole.secondary_array())
+    with pytest.raises(OSError):
+        bccvdb.to_bcc_file(str(tmp_path / "missing.vdb"), str(tmp_path / "x.vdb"))
+    with pytest.raises(ValueError, match="no Cartesian grid 'nothing'"):
+        bccvdb.to_bcc_file(src, str(tmp_path / "x.vdb"), grid="nothing")
+    assert not os.path.exists(tmp_path / "x.vdb")
+
+
 def test_mesh_file_round_trip(ml28, tmp_path):
     points, triangles, _ = bccvdb.mesh(ml28, 0.5)
     normals = np.tile(np.array([[0, 0, 1]], dtype=np.float32), (len(points), 1))
