@@ -116,7 +116,6 @@ OutOfCoreResampleResult resample(const VdbSlabReader& file, const VdbSlabReader:
             if (roundingOff) break;
         }
     }
-    if (g.activeBox.empty()) OPENVDB_THROW(openvdb::ValueError, what << " has no active voxels to resample");
     whole.any = true;
     whole.activeBox = g.activeBox;
     const BccLeafResampler<TreeT> resampler(ro, first->transform(), first->background(), whole);
