@@ -397,15 +397,15 @@ TEST(OutOfCore, TheToolResamplesAGridOverItsMemoryBoundToTheSameVolume)
     // core into the PLY the volume meshed whole gives. (Under AddressSanitizer the resident size
     // means little: outofcore=on instead.)
 #if defined(BCCVDB_UNDER_ASAN)
-    const std::string limit = "-read c.vdb outofcore=on";
+    const std::string limit = "-read c.vdb outofcore=on", radius = "120"; // several reads still
 #else
-    const std::string limit = "-limit max_memory=100M -read c.vdb";
+    const std::string limit = "-limit max_memory=100M -read c.vdb", radius = "250";
 #endif
     const TempDir dir("ooctobcc");
-    ASSERT_EQ(runToolWords(dir, "-sphere radius=250 lattice=cartesian -write c.vdb").exitCode, 0);
+    ASSERT_EQ(runToolWords(dir, "-sphere radius=" + radius + " lattice=cartesian -write c.vdb").exitCode, 0);
     const ToolRun whole = runToolWords(dir, "-read c.vdb -tobcc -write whole.vdb lattice=bcc -mesh -write whole.ply");
     ASSERT_EQ(whole.exitCode, 0) << whole.err;
-    const ToolRun bounded = runToolWords(dir, limit + " -info -tobcc -write slabs.vdb");
+    const ToolRun bounded = runToolWords(dir, limit + " -info -tobcc chunk=256 -write slabs.vdb");
     ASSERT_EQ(bounded.exitCode, 0) << bounded.err;
     EXPECT_CONTAINS(bounded.out, "cartesian, out of core in c.vdb");
     EXPECT_CONTAINS(bounded.out, "resampling out of core");
