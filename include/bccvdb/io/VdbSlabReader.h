@@ -1,14 +1,15 @@
-// VdbSlabReader.h: a .vdb file's BCC volumes read a slab at a time, for volumes larger than
-// memory (issue 14, docs/regions.md "Out of core"). The file is checked once, as readVdb()
-// checks it; each slab is then read with OpenVDB's clipped read, which skips the leaves outside
-// it in the file instead of reading them, so a slab costs the trees' topology (every node but
-// the leaves' values) while it is read, and its own leaves and nodes once it is. (Implemented in src/io/VdbIO.cc, beside readVdb(),
-// whose reader and pairing it shares.)
+// VdbSlabReader.h: a .vdb file's BCC volumes and Cartesian grids read a slab at a time, for
+// volumes larger than memory (issue 14, docs/regions.md "Out of core"). The file is checked
+// once, as readVdb() checks it; each slab is then read with OpenVDB's clipped read, which skips
+// the leaves outside it in the file instead of reading them, so a slab costs the trees' topology
+// (every node but the leaves' values) while it is read, and its own leaves and nodes once it is.
+// (Implemented in src/io/VdbIO.cc, beside readVdb(), whose reader and pairing it shares.)
 //
 // @code
 //     const bccvdb::VdbSlabReader file("big.vdb");
 //     const bccvdb::VdbSlabReader::Volume& v = file.volume(); // the file's only BCC volume
 //     const bccvdb::BccFloatGrid slab = file.readSlab(v, 0, 255); // samples with x in [0, 255]
+//     const openvdb::GridBase::Ptr part = file.readSlab(file.cartesian("density"), 0, 255);
 // @endcode
 #pragma once
 
