@@ -35,6 +35,10 @@ void actionToBcc(const Action& a, ToolState& state)
     if (v.cartesianFile && !v.outOfCore) return deferToBcc(a, state, v);
     state.current("tobcc"); // an out-of-core BCC volume: refused, as other actions refuse it
     if (!v.cartesian) throw UsageError("-tobcc: the current volume has no Cartesian grid");
+    if (a.has("chunk")) {
+        throw UsageError("-tobcc: chunk= sets the reads of a grid read out of core; '" + v.name +
+                         "' is in memory and is resampled whole");
+    }
     const ProgressLabel label(state, v.name);
     const auto t0 = std::chrono::steady_clock::now();
     state.deferredResample.reset();

@@ -68,6 +68,8 @@ void writeDeferredResample(const Action& a, ToolState& state, const std::string&
     }
     OutOfCoreResampleOptions opt = d.options;
     opt.inputs = state.inputs;
+    // An unnamed grid's volume takes the file's name, as a grid read whole does.
+    opt.volumeName = d.volume.empty() ? fs::path(d.file->path()).stem().string() : d.volume;
     const auto t0 = std::chrono::steady_clock::now();
     const ProgressLabel label(state, d.volume);
     const VdbSlabReader::CartesianGrid& g = d.file->cartesian(d.volume);

@@ -429,6 +429,9 @@ TEST(OutOfCore, TheToolResamplesAGridOverItsMemoryBoundToTheSameVolume)
     expectRefused("-tobcc -write copy.vdb lattice=cartesian", "stays in");
     expectRefused("-tobcc chunk=100 -write copy.vdb", "multiple of 128");
     expectRefused("-tobcc -write c.vdb", "c.vdb");
+    const ToolRun inMemory = runToolWords(dir, "-read c.vdb outofcore=off -tobcc chunk=256");
+    EXPECT_NE(inMemory.exitCode, 0);
+    EXPECT_CONTAINS(inMemory.err, "is in memory and is resampled whole");
     EXPECT_FALSE(std::filesystem::exists(dir.file("copy.vdb")));
     EXPECT_FALSE(std::filesystem::exists(dir.file("copy.raw")));
     EXPECT_FALSE(std::filesystem::exists(dir.file("m.ply")));

@@ -149,6 +149,7 @@ OutOfCoreResampleResult resample(const VdbSlabReader& file, const VdbSlabReader:
 
     // Pass 2: each window's columns of leaves, to the writer.
     BccGrid<TreeT> description = resampler.emptyOutput(*first);
+    if (!options.volumeName.empty()) description.setName(options.volumeName);
     first.reset();
     BccVdbLeafWriter<TreeT> writer(vdbPath, description, g.gridClass == openvdb::GRID_LEVEL_SET, options.inputs);
     {

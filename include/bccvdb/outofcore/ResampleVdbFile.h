@@ -35,6 +35,9 @@ struct OutOfCoreResampleOptions {
     /// used (MemoryBudget.h).
     int readWidth = 0;
     std::vector<std::string> inputs; ///< files being read, never overwritten (the .vdb always)
+    /// The BCC volume's name; empty: the grid's (as resampleToBcc() names it, "bcc" for an
+    /// unnamed grid).
+    std::string volumeName;
 };
 
 /// @brief What resampleVdbFileToBcc() did.
