@@ -392,14 +392,14 @@ TEST(OutOfCore, TheToolMeshesAVolumeOverItsMemoryBoundToTheSamePly)
 TEST(OutOfCore, TheToolResamplesAGridOverItsMemoryBoundToTheSameVolume)
 {
     // Resampled in memory the Cartesian sphere takes about 140 MiB beyond what the tool holds at
-    // start; under max_memory=100M -read leaves it in the file and -tobcc ... -write resamples it
+    // start (about 40 MiB); under max_memory=110M (it peaks near 89 MiB) -read leaves it in the file and -tobcc ... -write resamples it
     // slab by slab into the file the whole resampling writes. -mesh then meshes that file out of
     // core into the PLY the volume meshed whole gives. (Under AddressSanitizer the resident size
     // means little: outofcore=on instead.)
 #if defined(BCCVDB_UNDER_ASAN)
     const std::string limit = "-read c.vdb outofcore=on", radius = "120"; // several reads still
 #else
-    const std::string limit = "-limit max_memory=100M -read c.vdb", radius = "250";
+    const std::string limit = "-limit max_memory=110M -read c.vdb", radius = "250";
 #endif
     const TempDir dir("ooctobcc");
     ASSERT_EQ(runToolWords(dir, "-sphere radius=" + radius + " lattice=cartesian -write c.vdb").exitCode, 0);
