@@ -9,12 +9,10 @@
 #include <bccvdb/extract/RegionStream.h>
 #include <bccvdb/io/PlyStreamWriter.h>
 
+#include "OutOfCoreSteps.h"
+
 #include <algorithm>
-#include <chrono>
 #include <deque>
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
 #include <limits>
 #include <memory>
 #include <sstream>
@@ -31,13 +29,7 @@ constexpr int kSlabHalo = kRegionReadHalo;
 /// triangles.
 constexpr std::uint64_t kMeshBytesPerLeaf = 8 << 10;
 
-/// Adds the time it lives to a sum of seconds.
-struct Stopwatch {
-    double& sum;
-    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
-    explicit Stopwatch(double& s) : sum(s) {}
-    ~Stopwatch() { sum += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
-};
+using outofcore_detail::Stopwatch;
 
 /// Leaves (both lattices) in the columns of leaves that x in [x0, x1] meets.
 std::uint64_t leavesInColumns(const VdbSlabReader::Volume& v, int x0, int x1)
@@ -249,12 +241,7 @@ OutOfCoreResult meshVdbFileToPly(const VdbSlabReader& file, const VdbSlabReader:
                   "many samples at the isovalue, hold every slab: docs/regions.md)";
             throw NotEnoughMemoryError(os.str());
         }
-#if defined(__GLIBC__)
-        // Under a bound (max_memory=), which is checked against what the process holds (its
-        // resident set), what a slab freed must go back: glibc keeps it otherwise. Without one
-        // it is kept, for the next read's topology to reuse (faulting in fresh pages is slow).
-        if (maxMemory() != 0) malloc_trim(0);
-#endif
+        outofcore_detail::releaseFreedMemoryUnderBound();
         result.mostSlabsHeld = std::max(result.mostSlabsHeld, stream.heldSlabs());
         result.mostHeldBytes = std::max(result.mostHeldBytes, stream.heldBytes());
         progress.advance();

@@ -8,11 +8,9 @@
 #include <bccvdb/io/VdbIO.h>
 #include <bccvdb/resample/BccLeafResampler.h>
 
+#include "OutOfCoreSteps.h"
+
 #include <algorithm>
-#include <chrono>
-#if defined(__GLIBC__)
-#include <malloc.h>
-#endif
 #include <cmath>
 #include <limits>
 #include <memory>
@@ -25,26 +23,12 @@ namespace {
 /// The lower internal nodes' width: reads of whole ones never split a node (VdbSlabReader::slabBox()).
 constexpr int kLowerNodeWidth = 128;
 
-/// Under a bound (max_memory=), which is checked against the resident set, what a read freed
-/// must go back to the system (glibc keeps it otherwise), as MeshVdbFile.cc does.
-void releaseFreedMemory()
-{
-#if defined(__GLIBC__)
-    if (maxMemory() != 0) malloc_trim(0);
-#endif
-}
-
 /// Output leaves made and handed to the writer at a time: their values are held only until the
 /// writer has spooled them.
 constexpr size_t kLeafBatch = 1024;
 
-/// Adds the time it lives to a sum of seconds.
-struct Stopwatch {
-    double& sum;
-    std::chrono::steady_clock::time_point start = std::chrono::steady_clock::now();
-    explicit Stopwatch(double& s) : sum(s) {}
-    ~Stopwatch() { sum += std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count(); }
-};
+using outofcore_detail::Stopwatch;
+using outofcore_detail::releaseFreedMemoryUnderBound;
 
 int floorTo(int x, int unit) { return int(std::floor(double(x) / unit)) * unit; }
 
@@ -109,7 +93,7 @@ OutOfCoreResampleResult resample(const VdbSlabReader& file, const VdbSlabReader:
                     first->clear(); // only its background, transform and metadata are kept
                 }
             }
-            releaseFreedMemory();
+            releaseFreedMemoryUnderBound();
             progress.advance();
             const bool roundingOff = ro.integerValues == IntegerValues::No ||
                                      (ro.integerValues == IntegerValues::Detect && whole.any && !whole.allInteger);
@@ -199,7 +183,7 @@ OutOfCoreResampleResult resample(const VdbSlabReader& file, const VdbSlabReader:
             }
             part.reset();
             leaves.clear();
-            releaseFreedMemory();
+            releaseFreedMemoryUnderBound();
             progress.advance(std::uint64_t((xEnd - x) / 8));
             x = xEnd;
         }
@@ -225,7 +209,7 @@ OutOfCoreResampleResult resampleVdbFileToBcc(const VdbSlabReader& file, const Vd
     if (g.valueType == "double" || g.valueType == "float" || g.valueType == "int32" || g.valueType == "int64") {
         const OutOfCoreResampleResult r = g.valueType == "double" ? resample<openvdb::DoubleTree>(file, g, vdbPath, opt)
                                                                   : resample<openvdb::FloatTree>(file, g, vdbPath, opt);
-        releaseFreedMemory(); // the writer's topology, for what runs next under the bound
+        releaseFreedMemoryUnderBound(); // the writer's topology, for what runs next under the bound
         return r;
     }
     OPENVDB_THROW(openvdb::ValueError, "Cartesian grid '" << g.name << "' of '" << file.path() << "' holds "
