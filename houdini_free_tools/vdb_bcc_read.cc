@@ -76,7 +76,7 @@ bool readOutOfCore(const Action& a, ToolState& state, const std::string& path)
     std::vector<const VdbSlabReader::CartesianGrid*> grids;
     for (const VdbSlabReader::CartesianGrid& g : file->cartesian()) {
         if (!want.empty() && g.name != want) continue;
-        if (g.valueType != "float" && g.valueType != "double" && g.valueType != "int32" && g.valueType != "int64") continue;
+        if (!resamplesOutOfCore(g.valueType)) continue;
         if (std::count_if(file->cartesian().begin(), file->cartesian().end(),
                 [&](const VdbSlabReader::CartesianGrid& o) { return o.name == g.name; }) > 1) {
             continue; // grids read out of core are found by name: one of two namesakes would be lost

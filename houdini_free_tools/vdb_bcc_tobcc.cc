@@ -1,6 +1,8 @@
 // vdb_bcc_tobcc.cc: the -tobcc action (resample the current Cartesian grid to BCC (T = √2·h)).
 #include "vdb_bcc_actions.h"
 
+#include <bccvdb/core/ErrorMessage.h>
+
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -19,9 +21,10 @@ void deferToBcc(const Action& a, ToolState& state, const ToolVolume& v)
     d.volume = v.name;
     d.options.resample = resampleOptions(a, state);
     d.options.readWidth = a.getInt("chunk", 0);
-    if (d.options.readWidth != 0 && (d.options.readWidth < 256 || d.options.readWidth % 128 != 0)) {
-        throw UsageError("-tobcc: chunk=" + std::to_string(d.options.readWidth) +
-                         " must be 0 (picked from the memory) or a multiple of 128 input indices, at least 256");
+    try {
+        checkOutOfCoreReadWidth(d.options.readWidth); // refused now, not when -write comes
+    } catch (const openvdb::ValueError& e) {
+        throw UsageError("-tobcc: chunk=" + std::to_string(d.options.readWidth) + ": " + errorMessage(e));
     }
     d.options.inputs = state.inputs;
     state.deferredResample = std::move(d);

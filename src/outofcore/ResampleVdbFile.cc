@@ -58,10 +58,8 @@ OutOfCoreResampleResult resample(const VdbSlabReader& file, const VdbSlabReader:
     AtomicFile::checkNotAnInput(vdbPath, options.inputs); // before any reading
     const std::uint64_t room = memoryHeadroomBytes() / 2;
 
+    checkOutOfCoreReadWidth(options.readWidth);
     int width = options.readWidth;
-    if (width != 0 && (width % kLowerNodeWidth != 0 || width < 2 * kLowerNodeWidth)) {
-        OPENVDB_THROW(openvdb::ValueError, "the read width must be a multiple of 128 and at least 256, got " << width);
-    }
 
     // Pass 1: the summary of the whole grid. The active box is the file check's (exact, from the
     // leaves' value masks); the values' range and integrality come from disjoint reads of whole
@@ -199,6 +197,19 @@ OutOfCoreResampleResult resample(const VdbSlabReader& file, const VdbSlabReader:
 
 } // namespace
 
+bool resamplesOutOfCore(const std::string& valueType)
+{
+    return valueType == "float" || valueType == "double" || valueType == "int32" || valueType == "int64";
+}
+
+void checkOutOfCoreReadWidth(int width)
+{
+    if (width != 0 && (width % kLowerNodeWidth != 0 || width < 2 * kLowerNodeWidth)) {
+        OPENVDB_THROW(openvdb::ValueError, "the read width must be 0 (picked from the memory) or a multiple of 128 "
+                                           "input indices, at least 256; got " << width);
+    }
+}
+
 OutOfCoreResampleResult resampleVdbFileToBcc(const VdbSlabReader& file, const VdbSlabReader::CartesianGrid& g,
     const std::string& vdbPath, const OutOfCoreResampleOptions& options)
 {
@@ -206,7 +217,7 @@ OutOfCoreResampleResult resampleVdbFileToBcc(const VdbSlabReader& file, const Vd
     inputs.push_back(file.path());
     OutOfCoreResampleOptions opt = options;
     opt.inputs = inputs;
-    if (g.valueType == "double" || g.valueType == "float" || g.valueType == "int32" || g.valueType == "int64") {
+    if (resamplesOutOfCore(g.valueType)) {
         const OutOfCoreResampleResult r = g.valueType == "double" ? resample<openvdb::DoubleTree>(file, g, vdbPath, opt)
                                                                   : resample<openvdb::FloatTree>(file, g, vdbPath, opt);
         releaseFreedMemoryUnderBound(); // the writer's topology, for what runs next under the bound

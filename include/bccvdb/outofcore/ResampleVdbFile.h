@@ -57,6 +57,13 @@ struct OutOfCoreResampleResult {
     double summarySeconds = 0, resampleSeconds = 0, writeSeconds = 0;
 };
 
+/// True for the value types resampleVdbFileToBcc() takes ("float", "double", "int32", "int64").
+bool resamplesOutOfCore(const std::string& valueType);
+
+/// @brief Refuse a read width OutOfCoreResampleOptions::readWidth does not take (0, or a
+/// multiple of 128 from 256 on). @throw openvdb::ValueError saying what it takes
+void checkOutOfCoreReadWidth(int width);
+
 /// @brief Resample Cartesian grid @a g of @a file to BCC and write the volume to @a vdbPath.
 /// @details Float and double grids resample in their own precision (a double grid gives a
 ///          double pair, as resampleToBcc<DoubleTree>); int32 and int64 grids as float, as the
