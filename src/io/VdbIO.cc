@@ -62,6 +62,42 @@ bool endsWith(const std::string& s, const std::string& suffix)
            s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
 }
 
+/// @brief Write a .vdb file through @a write (an archive onto a stream we own) under a temporary
+/// name beside @a path, and put it in place (AtomicFile.h): a stream that fails says so in one
+/// IoError, as does any other OpenVDB exception; @a progress is finished before the file is in
+/// place (the last chance to stop).
+void writeArchiveAtomically(const std::string& path, const std::vector<std::string>& inputs, Progress& progress,
+    const std::function<void(std::ostream&)>& write)
+{
+    AtomicFile file(path, inputs);
+    try {
+        std::ofstream os(file.tempPath(), std::ios::out | std::ios::binary | std::ios::trunc);
+        if (!os) {
+            const int err = errno;
+            OPENVDB_THROW(openvdb::IoError, "cannot write '" << path << "': cannot open '"
+                                                             << file.tempPath()
+                                                             << "': " << errorText(err));
+        }
+        os.exceptions(std::ios::failbit | std::ios::badbit);
+        write(os);
+        os.flush();
+        os.close();
+        progress.finish(); // the last chance to stop: nothing is in place yet
+    } catch (const std::ios_base::failure&) {
+        const int err = errno;
+        OPENVDB_THROW(openvdb::IoError,
+            "cannot write '" << path << "': writing '" << file.tempPath()
+                             << "' failed: " << (err ? errorText(err) : "I/O error"));
+    } catch (const openvdb::IoError&) {
+        throw;
+    } catch (const InterruptedError&) {
+        throw;
+    } catch (const openvdb::Exception& e) {
+        OPENVDB_THROW(openvdb::IoError, "cannot write '" << path << "': " << oneLine(e.what()));
+    }
+    file.commit();
+}
+
 /// Writes a seekable archive (the format io::File writes) to a stream we own, so that a failed
 /// write is seen: io::File::write does not check its stream after writing.
 class ArchiveWriter : public openvdb::io::Archive
@@ -601,33 +637,8 @@ void writeVdb(const std::string& path, const VdbOutput& out, const std::vector<s
         grids.push_back(g);
     }
 
-    AtomicFile file(path, inputs);
-    try {
-        std::ofstream os(file.tempPath(), std::ios::out | std::ios::binary | std::ios::trunc);
-        if (!os) {
-            const int err = errno;
-            OPENVDB_THROW(openvdb::IoError, "cannot write '" << path << "': cannot open '"
-                                                             << file.tempPath()
-                                                             << "': " << errorText(err));
-        }
-        os.exceptions(std::ios::failbit | std::ios::badbit);
-        ArchiveWriter().writeTo(os, grids, metadata);
-        os.flush();
-        os.close();
-        progress.finish(); // the last chance to stop: nothing is in place yet
-    } catch (const std::ios_base::failure&) {
-        const int err = errno;
-        OPENVDB_THROW(openvdb::IoError,
-            "cannot write '" << path << "': writing '" << file.tempPath()
-                             << "' failed: " << (err ? errorText(err) : "I/O error"));
-    } catch (const openvdb::IoError&) {
-        throw;
-    } catch (const InterruptedError&) {
-        throw;
-    } catch (const openvdb::Exception& e) {
-        OPENVDB_THROW(openvdb::IoError, "cannot write '" << path << "': " << oneLine(e.what()));
-    }
-    file.commit();
+    writeArchiveAtomically(path, inputs, progress,
+        [&](std::ostream& os) { ArchiveWriter().writeTo(os, grids, metadata); });
 }
 
 void writeVdb(
@@ -1476,16 +1487,8 @@ template <typename TreeT> void BccVdbLeafWriter<TreeT>::finish(Interrupter* inte
         metaGrids.push_back(meta);
     }
 
-    AtomicFile file(m.path, m.inputs);
-    try {
-        std::ofstream os(file.tempPath(), std::ios::out | std::ios::binary | std::ios::trunc);
-        if (!os) {
-            const int err = errno;
-            OPENVDB_THROW(openvdb::IoError, "cannot write '" << m.path << "': cannot open '" << file.tempPath()
-                                                             << "': " << errorText(err));
-        }
-        os.exceptions(std::ios::failbit | std::ios::badbit);
-        std::string bytes;
+    std::string bytes;
+    writeArchiveAtomically(m.path, m.inputs, progress, [&](std::ostream& os) {
         m.archive.writeTo(os, grids, metaGrids, openvdb::MetaMap(), [&](std::ostream& out, size_t i) {
             const int l = int(i);
             for (auto it = m.volume->grid(Lattice(l)).tree().cbeginLeaf(); it; ++it) {
@@ -1495,21 +1498,7 @@ template <typename TreeT> void BccVdbLeafWriter<TreeT>::finish(Interrupter* inte
                 progress.advance();
             }
         });
-        os.flush();
-        os.close();
-        progress.finish();
-    } catch (const std::ios_base::failure&) {
-        const int err = errno;
-        OPENVDB_THROW(openvdb::IoError, "cannot write '" << m.path << "': writing '" << file.tempPath()
-                                                         << "' failed: " << (err ? errorText(err) : "I/O error"));
-    } catch (const openvdb::IoError&) {
-        throw;
-    } catch (const InterruptedError&) {
-        throw;
-    } catch (const openvdb::Exception& e) {
-        OPENVDB_THROW(openvdb::IoError, "cannot write '" << m.path << "': " << oneLine(e.what()));
-    }
-    file.commit();
+    });
 }
 
 template class BccVdbLeafWriter<openvdb::FloatTree>;
