@@ -1131,7 +1131,7 @@ ExtractionResult extractImpl(const TreeT& primaryTree, const TreeT* secondaryTre
         // before any is made.
         std::unique_ptr<SnapRecords> snapRecords;
         if (options.snap > 0.0 && !region) {
-            checkAllocation(saturatingMul(points, sizeof(SnapRecords::Crossing) + sizeof(void*) + sizeof(SamplePoint)),
+            checkAllocation(saturatingMul(points, kSnapBytesPerPoint),
                 purpose.str() + " (snapping " + std::to_string(points) + " points)");
             snapRecords.reset(new SnapRecords(size_t(points)));
             ex.snapping = snapRecords.get();
@@ -1145,10 +1145,13 @@ ExtractionResult extractImpl(const TreeT& primaryTree, const TreeT* secondaryTre
             std::sort(records.begin(), records.end(), [](const RegionSamplePoint& a, const RegionSamplePoint& b) {
                 return a.point != b.point ? a.point < b.point : a.sample < b.sample;
             });
-        } else if (options.weldSamplePoints || snapRecords) {
-            std::vector<SamplePoint> atSamples =
-                snapRecords ? snapPointsToSamples(mesh, *snapRecords, xform, options.snap) : std::vector<SamplePoint>();
+        } else if (snapRecords) {
+            // (Snapping records no points at samples of its own: a crossing exactly at a sample
+            // violates it.)
+            recordWeld(snapPointsToSamples(mesh, *snapRecords, xform, options.snap), st);
             snapRecords.reset();
+        } else if (options.weldSamplePoints) {
+            std::vector<SamplePoint> atSamples;
             for (const auto& local : ex.samplePoints) atSamples.insert(atSamples.end(), local.begin(), local.end());
             recordWeld(weldPointsAtSamples(mesh, atSamples), st);
         }

@@ -378,10 +378,11 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
         if (!xform)
             OPENVDB_THROW(
                 openvdb::ValueError, "cannot merge region meshes: they carry no transform");
-        std::vector<SamplePoint> atSamples;
+        SampleWeldTrace trace;
+        SampleWeldTrace* const traced = keysOut ? &trace : nullptr;
         if (snapping) {
             checkAllocation(saturatingMul(mesh.points.size(),
-                                sizeof(SnapRecords::Crossing) + sizeof(void*) + sizeof(SamplePoint)),
+                                kSnapBytesPerPoint),
                 "merging region meshes (snapping " + std::to_string(mesh.points.size()) +
                     " points)");
             SnapRecords snap(mesh.points.size());
@@ -401,8 +402,9 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
                 }
                 c.t = c.ends[0] == r.sample ? r.fraction : 1.0 - r.fraction;
             }
-            atSamples = snapPointsToSamples(mesh, snap, *xform, snapFraction);
+            recordWeld(snapPointsToSamples(mesh, snap, *xform, snapFraction, traced), st);
         } else {
+            std::vector<SamplePoint> atSamples;
             for (const Record& r : records) {
                 const std::array<std::uint64_t, 2> ends = edgeEnds(keys[r.point]);
                 const std::uint64_t other = ends[0] == r.sample ? ends[1] : ends[0];
@@ -410,9 +412,8 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
                     apartFromSample(xform->indexToWorld(samplePointIndexPosition(r.sample)),
                         xform->indexToWorld(samplePointIndexPosition(other)))});
             }
+            recordWeld(weldPointsAtSamples(mesh, atSamples, traced), st);
         }
-        SampleWeldTrace trace;
-        recordWeld(weldPointsAtSamples(mesh, atSamples, keysOut ? &trace : nullptr), st);
         if (keysOut && trace.compacted) {
             for (const auto& u : trace.undone) keysOut->keptApart.emplace_back(keys[u.first], u.second);
             std::vector<std::uint64_t> k(trace.keptPoints.size()), a(trace.keptTriangles.size());

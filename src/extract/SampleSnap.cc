@@ -8,6 +8,8 @@
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
+#include <atomic>
+#include <memory>
 #include <limits>
 
 namespace bccvdb {
@@ -82,9 +84,10 @@ SnapRecords::SnapRecords(size_t points)
     resizeForWriting(crossings, points); // each Crossing() as resize() makes it
 }
 
-std::vector<SamplePoint> snapPointsToSamples(PolygonMesh& mesh, const SnapRecords& records,
-    const openvdb::math::Transform& xform, double snap)
+SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, const SnapRecords& records,
+    const openvdb::math::Transform& xform, double snap, SampleWeldTrace* trace)
 {
+    if (trace) *trace = SampleWeldTrace();
     const std::vector<SnapRecords::Crossing>& crossings = records.crossings;
     // The violations: each crossing within snap of an end violates that end (one at most, as
     // snap < 0.5).
@@ -96,7 +99,7 @@ std::vector<SamplePoint> snapPointsToSamples(PolygonMesh& mesh, const SnapRecord
             else if (c.t > 1.0 - snap) *o++ = {c.ends[1], 1.0 - c.t, std::uint32_t(p)};
             return o;
         });
-    if (violated.empty()) return {};
+    if (violated.empty()) return SampleWeldStats();
     // The warped samples, each with its nearest violating crossing's position (ties: the lower
     // point index, so that the result does not depend on the threads).
     tbb::parallel_sort(violated.begin(), violated.end());
@@ -109,39 +112,82 @@ std::vector<SamplePoint> snapPointsToSamples(PolygonMesh& mesh, const SnapRecord
     std::vector<ViolatedSample>().swap(violated); // (= {} would keep the capacity)
     const WarpedTable table(warped);
 
-    // Every crossing on an edge that ends at a warped sample moves there: first which sample
-    // each point goes to (the nearer, if both ends are warped), then the moves.
-    std::vector<const Warped*> to;
+    // Every crossing on an edge that ends at a warped sample moves there (the nearer, if both ends
+    // are warped): each warped sample's points, counted, and the lowest of them.
+    constexpr std::uint32_t kNone = SampleGroups::kNone;
+    const size_t nw = warped.size();
+    std::vector<std::uint32_t> to;
     resizeForWriting(to, crossings.size());
+    std::unique_ptr<std::atomic<std::uint32_t>[]> count(new std::atomic<std::uint32_t>[nw]), lowest(new std::atomic<std::uint32_t>[nw]);
+    tbb::parallel_for(size_t(0), nw, [&](size_t w) {
+        count[w].store(0, std::memory_order_relaxed);
+        lowest[w].store(kNone, std::memory_order_relaxed);
+    });
     tbb::parallel_for(tbb::blocked_range<size_t>(0, crossings.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t p = r.begin(); p < r.end(); ++p) {
             const Warped* a = table.find(crossings[p].ends[0]);
             const Warped* b = table.find(crossings[p].ends[1]);
             const openvdb::Vec3s here = mesh.points[p];
             if (a && b && (b->position - here).lengthSqr() < (a->position - here).lengthSqr()) a = b;
-            to[p] = a ? a : b;
+            const Warped* w = a ? a : b;
+            if (!w) {
+                to[p] = kNone;
+                continue;
+            }
+            const std::uint32_t i = std::uint32_t(w - warped.data());
+            to[p] = i;
+            count[i].fetch_add(1, std::memory_order_relaxed);
+            std::uint32_t low = lowest[i].load(std::memory_order_relaxed);
+            while (std::uint32_t(p) < low && !lowest[i].compare_exchange_weak(low, std::uint32_t(p), std::memory_order_relaxed)) {
+            }
         }
     });
-    return parallelCollect<SamplePoint>(crossings.size(), [&](size_t p) { return to[p] ? 1 : 0; },
-        [&](size_t p, SamplePoint* o) {
-            const Warped* w = to[p];
-            if (!w) return o;
-            // Where it goes if the merge is undone: its own crossing, unless that is exactly
-            // the sample (then a little way along its edge, as the weld does for such points).
-            const openvdb::Vec3s here = mesh.points[p];
-            openvdb::Vec3s apart = here;
-            if (here == w->position) {
-                const std::uint64_t other =
-                    crossings[p].ends[0] == w->sample ? crossings[p].ends[1] : crossings[p].ends[0];
-                const openvdb::Vec3d sample = xform.indexToWorld(samplePointIndexPosition(w->sample));
-                if (openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z())) == here) {
-                    apart = apartFromSample(sample, xform.indexToWorld(samplePointIndexPosition(other)));
-                }
-            }
-            *o++ = {w->sample, std::uint32_t(p), apart};
-            mesh.points[p] = w->position;
-            return o;
+    // The samples with several points are the weld's groups, in the samples' order; a lone point
+    // moves to its sample now.
+    SampleGroups groups;
+    std::vector<std::uint32_t> groupOfWarped = hugeVector<std::uint32_t>(nw, kNone);
+    const std::vector<std::uint32_t> warpedOfGroup =
+        parallelPack(nw, [&](size_t w) { return count[w].load(std::memory_order_relaxed) > 1; });
+    {
+        const std::vector<std::uint32_t>& several = warpedOfGroup;
+        groups.first.resize(several.size());
+        groups.size.resize(several.size());
+        groups.position.resize(several.size());
+        tbb::parallel_for(size_t(0), several.size(), [&](size_t g) {
+            const std::uint32_t w = several[g];
+            groupOfWarped[w] = std::uint32_t(g);
+            groups.first[g] = lowest[w].load(std::memory_order_relaxed);
+            groups.size[g] = count[w].load(std::memory_order_relaxed);
+            groups.position[g] = warped[w].position;
         });
+    }
+    count.reset();
+    lowest.reset();
+    resizeForWriting(groups.groupOfPoint, crossings.size());
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, crossings.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t p = r.begin(); p < r.end(); ++p) {
+            const std::uint32_t w = to[p];
+            const std::uint32_t g = w == kNone ? kNone : groupOfWarped[w];
+            groups.groupOfPoint[p] = g;
+            if (w != kNone && g == kNone) mesh.points[p] = warped[w].position;
+        }
+    });
+    std::vector<std::uint32_t>().swap(to);
+    // A point of an undone merge stays at its own crossing, unless that is exactly its warped
+    // sample's position and the sample itself: then a little way along its edge, as the weld does
+    // for such points.
+    return weldSampleGroups(mesh, groups,
+        [&](std::uint32_t g, std::uint32_t, std::uint32_t p) {
+            const Warped& w = warped[warpedOfGroup[g]];
+            const openvdb::Vec3s here = mesh.points[p];
+            if (here != w.position) return here;
+            const std::uint64_t other =
+                crossings[p].ends[0] == w.sample ? crossings[p].ends[1] : crossings[p].ends[0];
+            const openvdb::Vec3d sample = xform.indexToWorld(samplePointIndexPosition(w.sample));
+            if (openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z())) != here) return here;
+            return apartFromSample(sample, xform.indexToWorld(samplePointIndexPosition(other)));
+        },
+        trace);
 }
 
 } // namespace detail

@@ -38,15 +38,21 @@ struct SnapRecords {
     explicit SnapRecords(size_t points);
 };
 
+/// What snapping allocates per point at most, to check against the bound before it starts: the
+/// record, then the violations (at most one a point) beside the warped samples and their table,
+/// or after them each point's warped sample and group and each sample's count and lowest point
+/// (the weld checks its own tables).
+constexpr size_t kSnapBytesPerPoint = sizeof(SnapRecords::Crossing) + 48;
+
 /// @brief Move every point whose edge ends at a violated sample to that sample's warped position
-/// (its nearest violating crossing).
+/// (its nearest violating crossing), then weld each warped sample's points into one
+/// (weldSampleGroups()). A point whose merge the weld undoes goes back to where it was, or, for a
+/// crossing exactly at the sample, a 1/1024 of its edge off it.
 /// @param xform  the volume's transform (for the samples' positions)
 /// @param snap   ExtractionOptions::snap
-/// @return the moved points as SamplePoint records (sample, point, where it goes if the weld
-///         undoes the merge: where it was, or for a crossing exactly at the sample a 1/1024 of
-///         its edge off it), for weldPointsAtSamples(); empty when nothing was violated
-std::vector<SamplePoint> snapPointsToSamples(PolygonMesh& mesh, const SnapRecords& records,
-    const openvdb::math::Transform& xform, double snap);
+/// @param trace  when given, gets what the weld kept (SampleWeldTrace)
+SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, const SnapRecords& records,
+    const openvdb::math::Transform& xform, double snap, SampleWeldTrace* trace = nullptr);
 
 } // namespace detail
 } // namespace bccvdb

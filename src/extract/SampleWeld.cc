@@ -16,41 +16,12 @@
 #include <limits>
 #include <memory>
 #include <string>
+#include <unordered_map>
 
 namespace bccvdb {
 namespace detail {
 
 namespace {
-
-/// A triangle's corners in ascending order, its orientation's parity and its index: sorting
-/// these puts the triangles on the same three points together.
-struct CornerSet {
-    std::array<std::uint32_t, 3> corners;
-    bool odd = false; ///< the sorting took an odd permutation
-    std::uint32_t triangle = 0;
-    bool operator<(const CornerSet& o) const
-    {
-        if (corners[0] != o.corners[0]) return corners[0] < o.corners[0];
-        if (corners[1] != o.corners[1]) return corners[1] < o.corners[1];
-        if (corners[2] != o.corners[2]) return corners[2] < o.corners[2];
-        return triangle < o.triangle;
-    }
-};
-
-CornerSet cornerSet(const openvdb::Vec3I& t, std::uint32_t index)
-{
-    CornerSet c{{t[0], t[1], t[2]}, false, index};
-    auto order = [&](int i, int j) {
-        if (c.corners[size_t(i)] > c.corners[size_t(j)]) {
-            std::swap(c.corners[size_t(i)], c.corners[size_t(j)]);
-            c.odd = !c.odd;
-        }
-    };
-    order(0, 1);
-    order(1, 2);
-    order(0, 1);
-    return c;
-}
 
 /// A triangle around a point, as its two other corners in the triangle's order.
 using FarEdge = std::pair<std::uint32_t, std::uint32_t>;
@@ -118,13 +89,20 @@ FanShape fanShape(FarEdge* first, FarEdge* last)
 
 } // namespace
 
+
 namespace {
 
-constexpr std::uint32_t kNone = std::numeric_limits<std::uint32_t>::max();
+constexpr std::uint32_t kNone = SampleGroups::kNone;
 
-/// The far edges of the triangles around each of a set of points (the fan centres), gathered
-/// in parallel: centre i's far edges are far[start[i], start[i + 1]), in no particular order
-/// (fanShape() sorts them, so nothing downstream depends on it).
+/// A triangle around a fan's centre: its far edge and the triangle.
+struct FanTriangle {
+    FarEdge edge;
+    std::uint32_t triangle;
+};
+
+/// The triangles around each of a set of points (the fan centres), gathered in parallel: centre
+/// i's are around[start[i], start[i + 1]), in no particular order (fanShape() sorts the far
+/// edges, so nothing downstream depends on it).
 class Fans
 {
 public:
@@ -132,14 +110,16 @@ public:
     Fans(size_t points, const std::string& what) : mSlot(new std::atomic<std::uint32_t>[points]), mWhat(what)
     {
         adviseHugePages(mSlot.get(), points * sizeof(std::atomic<std::uint32_t>));
-        tbb::parallel_for(size_t(0), points, [&](size_t p) { mSlot[p].store(kNone, std::memory_order_relaxed); });
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, points, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t p = r.begin(); p < r.end(); ++p) mSlot[p].store(kNone, std::memory_order_relaxed);
+        });
         mPoints = points;
     }
 
     /// Gather the fans of the points that @a forCentres names, over every triangle that
     /// @a forAll visits. @a forCentres takes a function of a point and calls it on each centre
-    /// (repeats allowed), @a forAll a function of a triangle and calls it on each; both may call
-    /// in parallel.
+    /// (repeats allowed), @a forAll a function of a triangle's corners and its index and calls it
+    /// on each; both may call in parallel.
     template<typename CentresFn, typename AllFn>
     void gather(const CentresFn& forCentres, const AllFn& forAll)
     {
@@ -153,7 +133,7 @@ public:
         std::unique_ptr<std::atomic<std::uint32_t>[]> count(new std::atomic<std::uint32_t>[centres.size() + 1]);
         adviseHugePages(count.get(), (centres.size() + 1) * sizeof(std::atomic<std::uint32_t>));
         tbb::parallel_for(size_t(0), centres.size() + 1, [&](size_t i) { count[i].store(0, std::memory_order_relaxed); });
-        forAll([&](const openvdb::Vec3I& tri) {
+        forAll([&](const openvdb::Vec3I& tri, std::uint32_t) {
             for (int k = 0; k < 3; ++k) {
                 const std::uint32_t s = mSlot[tri[k]].load(std::memory_order_relaxed);
                 if (s != kNone) count[s + 1].fetch_add(1, std::memory_order_relaxed);
@@ -166,13 +146,15 @@ public:
             start[i + 1] = start[i] + count[i + 1].load(std::memory_order_relaxed);
             count[i].store(start[i], std::memory_order_relaxed); // now each centre's fill cursor
         }
-        if (far.capacity() < start.back()) checkAllocation(saturatingMul(start.back(), sizeof(FarEdge)), mWhat);
-        reserveHuge(far, start.back());
-        far.resize(start.back());
-        forAll([&](const openvdb::Vec3I& tri) {
+        if (around.capacity() < start.back()) checkAllocation(saturatingMul(start.back(), sizeof(FanTriangle)), mWhat);
+        reserveHuge(around, start.back());
+        around.resize(start.back());
+        forAll([&](const openvdb::Vec3I& tri, std::uint32_t t) {
             for (int k = 0; k < 3; ++k) {
                 const std::uint32_t s = mSlot[tri[k]].load(std::memory_order_relaxed);
-                if (s != kNone) far[count[s].fetch_add(1, std::memory_order_relaxed)] = {tri[(k + 1) % 3], tri[(k + 2) % 3]};
+                if (s != kNone) {
+                    around[count[s].fetch_add(1, std::memory_order_relaxed)] = {{tri[(k + 1) % 3], tri[(k + 2) % 3]}, t};
+                }
             }
         });
         tbb::parallel_for(size_t(0), centres.size(), [&](size_t i) {
@@ -180,9 +162,19 @@ public:
         });
     }
 
+    /// The far edges of centre @a i's triangles that @a keep keeps, in @a out (cleared first).
+    template<typename KeepFn>
+    void farEdges(size_t i, const KeepFn& keep, std::vector<FarEdge>& out) const
+    {
+        out.clear();
+        for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
+            if (keep(around[k].triangle)) out.push_back(around[k].edge);
+        }
+    }
+
     std::vector<std::uint32_t> centres; ///< ascending
-    std::vector<std::uint32_t> start;   ///< centres.size() + 1 offsets into far
-    std::vector<FarEdge> far;
+    std::vector<std::uint32_t> start;   ///< centres.size() + 1 offsets into around
+    std::vector<FanTriangle> around;
 
 private:
     std::unique_ptr<std::atomic<std::uint32_t>[]> mSlot; ///< each point's place among the centres
@@ -190,85 +182,67 @@ private:
     std::string mWhat;
 };
 
+/// Over [0, n) in parallel, in ranges of a few thousand.
+template<typename Fn>
+void forEachIndex(size_t n, const Fn& fn)
+{
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t i = r.begin(); i < r.end(); ++i) fn(i);
+    });
+}
+
 } // namespace
 
-SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>& atSamples, SampleWeldTrace* trace)
+SampleWeldStats weldSampleGroups(
+    PolygonMesh& mesh, const SampleGroups& groups, const KeptApartFn& apart, SampleWeldTrace* trace)
 {
     SampleWeldStats st;
     if (trace) *trace = SampleWeldTrace();
-    if (atSamples.empty()) return st;
+    const size_t ng = groups.first.size();
+    if (ng == 0) return st; // every sample's point was alone: nothing coincides
     const size_t np = mesh.points.size(), nt = mesh.triangles.size();
-    tbb::parallel_sort(atSamples.begin(), atSamples.end());
-
-    // The samples with several points: [begin, end) of atSamples; the first point stays.
-    struct Group {
-        size_t begin, end;
-    };
-    std::vector<Group> groups;
-    for (size_t i = 0; i < atSamples.size();) {
-        size_t j = i + 1;
-        while (j < atSamples.size() && atSamples[j].sample == atSamples[i].sample) ++j;
-        if (j - i > 1) groups.push_back({i, j});
-        i = j;
-    }
-    if (groups.empty()) return st; // every sample's point was alone: nothing coincides
+    const std::vector<std::uint32_t>& groupOfPoint = groups.groupOfPoint;
     // The weld's tables are checked against the bound as their sizes become known: first those
-    // per point (its group, its place among the fans' centres, whether it lay on the surface's
-    // boundary, its new index) and per triangle (whether a merge can change it, whether it stays).
     const std::string what = "welding the points that lie on samples (" + std::to_string(np) + " points)";
-    checkAllocation(saturatingAdd(saturatingMul(np, 3 * sizeof(std::uint32_t) + 1), saturatingMul(nt, 2)), what);
-    std::vector<std::uint32_t> groupOfPoint = hugeVector<std::uint32_t>(np, kNone);
-    tbb::parallel_for(size_t(0), groups.size(), [&](size_t g) {
-        for (size_t k = groups[g].begin; k < groups[g].end; ++k) groupOfPoint[atSamples[k].point] = std::uint32_t(g);
-    });
-    std::vector<std::uint8_t> active(groups.size(), 1);
+    // per point (its place among the fans' centres, whether it lay on the surface's boundary,
+    // whether it is used, its new index, the kept list and the compacted copy) and per triangle
+    // (whether it stays, the kept list and the compacted copy).
+    checkAllocation(saturatingAdd(saturatingMul(np, 3 * sizeof(std::uint32_t) + 2 + sizeof(openvdb::Vec3s)),
+                        saturatingMul(nt, 1 + sizeof(std::uint32_t) + sizeof(openvdb::Vec3I))),
+        what);
+    std::vector<std::uint8_t> active(ng, 1);
     auto target = [&](std::uint32_t p) {
         const std::uint32_t g = groupOfPoint[p];
-        return g != kNone && active[g] ? atSamples[groups[g].begin].point : p;
+        return g != kNone && active[g] ? groups.first[g] : p;
+    };
+    auto grouped = [&](const openvdb::Vec3I& tri) {
+        return groupOfPoint[tri[0]] != kNone || groupOfPoint[tri[1]] != kNone || groupOfPoint[tri[2]] != kNone;
+    };
+    auto mergedTriangle = [&](const openvdb::Vec3I& tri) {
+        return openvdb::Vec3I(target(tri[0]), target(tri[1]), target(tri[2]));
     };
 
-    // The triangles a merge can change (a corner in a group), with their corners as made.
-    std::vector<std::uint8_t> isAffected = hugeVector<std::uint8_t>(nt);
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, nt, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t t = r.begin(); t < r.end(); ++t) {
-            const openvdb::Vec3I& tri = mesh.triangles[t];
-            isAffected[t] = groupOfPoint[tri[0]] != kNone || groupOfPoint[tri[1]] != kNone || groupOfPoint[tri[2]] != kNone;
-        }
-    });
-    const std::vector<std::uint32_t> affected = parallelPack(nt, [&](size_t t) { return isAffected[t] != 0; });
-    // Then per triangle that a merge can change: its corners as made and as merged, a keep flag
-    // and a corner set (the fans are checked when they are gathered, Fans::gather).
-    checkAllocation(saturatingMul(affected.size(), 2 * sizeof(openvdb::Vec3I) + 1 + sizeof(CornerSet)), what);
-    std::vector<openvdb::Vec3I> original = hugeVector<openvdb::Vec3I>(affected.size());
-    std::vector<openvdb::Vec3I> merged = hugeVector<openvdb::Vec3I>(affected.size());
-    tbb::parallel_for(size_t(0), affected.size(), [&](size_t i) { original[i] = mesh.triangles[affected[i]]; });
-    std::vector<std::uint8_t> keep = hugeVector<std::uint8_t>(affected.size());
-
+    // Which triangles stay: those no merge changes, and the merged ones that keep three corners
+    // and are not one of an opposite pair on the same three points (found below, from the fans).
+    std::vector<std::uint8_t> keep = hugeVector<std::uint8_t>(nt);
+    auto kept = [&](std::uint32_t t) { return keep[t] != 0; };
     // Visitors over triangles for Fans::gather, in parallel.
-    auto forEach = [](size_t n, auto&& fn) {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t i = r.begin(); i < r.end(); ++i) fn(i);
-        });
-    };
-    auto unaffected = [&](auto&& fn) {
-        forEach(nt, [&](size_t t) {
-            if (!isAffected[t]) fn(mesh.triangles[t]);
-        });
-    };
     auto asMade = [&](auto&& fn) {
-        unaffected(fn);
-        forEach(affected.size(), [&](size_t i) { fn(original[i]); });
+        forEachIndex(nt, [&](size_t t) { fn(mesh.triangles[t], std::uint32_t(t)); });
     };
+    // The fans of the merged mesh include the opposite pairs, which their centres then find.
     auto asMerged = [&](auto&& fn) {
-        unaffected(fn);
-        forEach(affected.size(), [&](size_t i) {
-            if (keep[i]) fn(merged[i]);
+        forEachIndex(nt, [&](size_t t) {
+            if (keep[t]) fn(mergedTriangle(mesh.triangles[t]), std::uint32_t(t));
         });
     };
-    // The corners of the affected triangles as merged: the points whose fans a merge can change.
+    // The corners of the triangles a merge can change, as merged: the points whose fans a merge
+    // can change.
     auto mergedCorners = [&](auto&& mark) {
-        forEach(affected.size(), [&](size_t i) {
-            for (int k = 0; k < 3; ++k) mark(merged[i][k]);
+        forEachIndex(nt, [&](size_t t) {
+            const openvdb::Vec3I& tri = mesh.triangles[t];
+            if (!grouped(tri)) return;
+            for (int k = 0; k < 3; ++k) mark(target(tri[k]));
         });
     };
 
@@ -279,63 +253,124 @@ SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>&
     // is none, and the fans as made are never gathered.
     enum : std::uint8_t { kUnknown = 0, kInterior = 1, kBoundary = 2 };
     std::vector<std::uint8_t> onBoundary = hugeVector<std::uint8_t>(np, kUnknown);
-    std::vector<std::uint8_t> groupOnBoundary(groups.size(), kUnknown);
+    std::vector<std::uint8_t> groupOnBoundary(ng, kUnknown);
     Fans fans(np, what);
     std::unique_ptr<Fans> madeFans; // the fans as made, of the points asked about
     std::vector<FanShape> shapes;
+    tbb::enumerable_thread_specific<std::vector<FarEdge>> buffers;
+    // A group's points, for the boundary question: found the first time it is asked.
+    std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> membersOf;
 
     // Merge every group, check the surface stays a closed 2-manifold around every point the
     // merge touched, undo the groups where it does not, and repeat until nothing fails (at
     // worst every merge is undone, giving back the extractor's manifold mesh). Each round
     // decides from the groups as they were at its start, so the result does not depend on the
     // order in which the fans are checked.
-    std::vector<CornerSet> sets;
-    tbb::enumerable_thread_specific<std::vector<std::uint32_t>> undone;
+    tbb::enumerable_thread_specific<std::vector<std::uint32_t>> undone, pairs;
     for (;;) {
         // Corners to their targets; a repeated corner collapses the triangle.
-        tbb::parallel_for(size_t(0), affected.size(), [&](size_t i) {
-            openvdb::Vec3I& tri = merged[i];
-            for (int k = 0; k < 3; ++k) tri[k] = target(original[i][k]);
-            keep[i] = !(tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]);
-        });
-        // Opposite pairs on the same three points. Before the merge no two triangles shared
-        // their three points (distinct edges), so such pairs are among the affected ones.
-        const std::vector<std::uint32_t> kept = parallelPack(affected.size(), [&](size_t i) { return keep[i] != 0; });
-        reserveHuge(sets, kept.size());
-        sets.resize(kept.size());
-        tbb::parallel_for(size_t(0), kept.size(), [&](size_t i) { sets[i] = cornerSet(merged[kept[i]], kept[i]); });
-        tbb::parallel_sort(sets.begin(), sets.end());
-        for (size_t i = 0; i < sets.size();) {
-            size_t j = i + 1;
-            while (j < sets.size() && sets[j].corners == sets[i].corners) ++j;
-            // Pair the k-th of one orientation with the k-th of the other (in triangle order).
-            for (size_t a = i, b = i; j - i > 1;) {
-                while (a < j && sets[a].odd) ++a;
-                while (b < j && !sets[b].odd) ++b;
-                if (a == j || b == j) break;
-                keep[sets[a++].triangle] = keep[sets[b++].triangle] = 0;
+        forEachIndex(nt, [&](size_t t) {
+            const openvdb::Vec3I& made = mesh.triangles[t];
+            if (!grouped(made)) {
+                keep[t] = 1;
+                return;
             }
-            i = j;
-        }
+            const openvdb::Vec3I tri = mergedTriangle(made);
+            keep[t] = !(tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]);
+        });
         fans.gather(mergedCorners, asMerged);
-        shapes.resize(fans.centres.size());
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, fans.centres.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+        const size_t nc = fans.centres.size();
+        shapes.resize(nc);
+        auto judge = [&](size_t i, std::vector<FarEdge>& far) {
+            fans.farEdges(i, kept, far);
+            shapes[i] = far.empty() ? FanShape::Cycle : fanShape(far.data(), far.data() + far.size()); // (no fan: nothing to check)
+        };
+        // Opposite pairs on the same three points: a face of the lattice at the isovalue with
+        // samples below on both sides. Before the merge no two triangles shared their three points,
+        // so such pairs are among the merged ones; each pair makes a fan of two triangles in the
+        // fans of its corners, which are then not one cycle or chain. The pairs are found at their
+        // lowest corner, among the triangles on the same three points: the k-th of one orientation
+        // is paired with the k-th of the other, in triangle order.
+        for (auto& local : pairs) local.clear();
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, nc, 256), [&](const tbb::blocked_range<size_t>& r) {
+            std::vector<FarEdge>& far = buffers.local();
+            auto& out = pairs.local();
+            struct Side {
+                std::uint32_t lo, hi, triangle;
+                bool odd;
+                bool operator<(const Side& o) const
+                {
+                    if (lo != o.lo) return lo < o.lo;
+                    if (hi != o.hi) return hi < o.hi;
+                    return triangle < o.triangle;
+                }
+            };
+            std::vector<Side> sides;
             for (size_t i = r.begin(); i < r.end(); ++i) {
-                FarEdge* const first = fans.far.data() + fans.start[i];
-                FarEdge* const last = fans.far.data() + fans.start[i + 1];
-                shapes[i] = first == last ? FanShape::Cycle : fanShape(first, last); // (no fan: nothing to check)
+                judge(i, far);
+                if (shapes[i] != FanShape::Other) continue;
+                const std::uint32_t v = fans.centres[i];
+                sides.clear();
+                for (std::uint32_t k = fans.start[i]; k < fans.start[i + 1]; ++k) {
+                    const FanTriangle& f = fans.around[k];
+                    if (!keep[f.triangle] || f.edge.first < v || f.edge.second < v) continue;
+                    // (v, a, b) is a rotation of the triangle as stored; sorting its corners takes an
+                    // odd permutation when a > b.
+                    sides.push_back({std::min(f.edge.first, f.edge.second), std::max(f.edge.first, f.edge.second),
+                        f.triangle, f.edge.first > f.edge.second});
+                }
+                std::sort(sides.begin(), sides.end());
+                for (size_t a0 = 0; a0 < sides.size();) {
+                    size_t b0 = a0 + 1;
+                    while (b0 < sides.size() && sides[b0].lo == sides[a0].lo && sides[b0].hi == sides[a0].hi) ++b0;
+                    for (size_t a = a0, b = a0; b0 - a0 > 1;) {
+                        while (a < b0 && sides[a].odd) ++a;
+                        while (b < b0 && !sides[b].odd) ++b;
+                        if (a == b0 || b == b0) break;
+                        out.push_back(sides[a++].triangle);
+                        out.push_back(sides[b++].triangle);
+                    }
+                    a0 = b0;
+                }
             }
         });
+        bool anyPair = false;
+        for (const auto& local : pairs) {
+            for (std::uint32_t t : local) keep[t] = 0;
+            anyPair = anyPair || !local.empty();
+        }
+        if (anyPair) {
+            // Only a fan that held a pair changes, and such a fan was not one cycle or chain.
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, nc, 256), [&](const tbb::blocked_range<size_t>& r) {
+                std::vector<FarEdge>& far = buffers.local();
+                for (size_t i = r.begin(); i < r.end(); ++i) {
+                    if (shapes[i] == FanShape::Other) judge(i, far);
+                }
+            });
+        }
         // Open fans: first learn whether their points (and their groups) lay on the boundary.
         std::vector<std::uint32_t> ask;
-        for (size_t i = 0; i < fans.centres.size(); ++i) {
+        std::vector<std::uint32_t> askGroups;
+        for (size_t i = 0; i < nc; ++i) {
             if (shapes[i] != FanShape::Chain) continue;
             const std::uint32_t v = fans.centres[i];
             if (onBoundary[v] == kUnknown) ask.push_back(v);
             const std::uint32_t g = groupOfPoint[v];
-            if (g != kNone && active[g] && groupOnBoundary[g] == kUnknown) {
-                for (size_t k = groups[g].begin; k < groups[g].end; ++k) {
-                    if (onBoundary[atSamples[k].point] == kUnknown) ask.push_back(atSamples[k].point);
+            if (g != kNone && active[g] && groupOnBoundary[g] == kUnknown) askGroups.push_back(g);
+        }
+        if (!askGroups.empty()) {
+            // Their points, found by one scan of the points.
+            std::sort(askGroups.begin(), askGroups.end());
+            askGroups.erase(std::unique(askGroups.begin(), askGroups.end()), askGroups.end());
+            std::vector<std::uint8_t> wanted(ng, 0);
+            for (std::uint32_t g : askGroups) wanted[g] = membersOf.count(g) == 0;
+            for (size_t p = 0; p < np; ++p) {
+                const std::uint32_t g = groupOfPoint[p];
+                if (g != kNone && wanted[g]) membersOf[g].push_back(std::uint32_t(p));
+            }
+            for (std::uint32_t g : askGroups) {
+                for (std::uint32_t p : membersOf[g]) {
+                    if (onBoundary[p] == kUnknown) ask.push_back(p);
                 }
             }
         }
@@ -348,34 +383,28 @@ SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>&
                 tbb::parallel_for(size_t(0), ask.size(), [&](size_t i) { mark(ask[i]); });
             }, asMade);
             tbb::parallel_for(size_t(0), madeFans->centres.size(), [&](size_t i) {
-                FarEdge* const first = madeFans->far.data() + madeFans->start[i];
-                FarEdge* const last = madeFans->far.data() + madeFans->start[i + 1];
+                std::vector<FarEdge>& far = buffers.local();
+                madeFans->farEdges(i, [](std::uint32_t) { return true; }, far);
                 onBoundary[madeFans->centres[i]] =
-                    first != last && fanShape(first, last) == FanShape::Chain ? kBoundary : kInterior;
+                    !far.empty() && fanShape(far.data(), far.data() + far.size()) == FanShape::Chain ? kBoundary : kInterior;
             });
             for (std::uint32_t v : ask) {
                 if (onBoundary[v] == kUnknown) onBoundary[v] = kInterior; // no triangle uses it
             }
-            for (std::uint32_t v : ask) {
-                const std::uint32_t g = groupOfPoint[v];
-                // (Only an active group's members were all asked; an inactive one's state is
-                // never read again, as groups are never merged again.)
-                if (g == kNone || !active[g] || groupOnBoundary[g] != kUnknown) continue;
+            for (std::uint32_t g : askGroups) {
+                if (groupOnBoundary[g] != kUnknown) continue;
                 bool any = false;
-                for (size_t k = groups[g].begin; k < groups[g].end; ++k) {
-                    any = any || onBoundary[atSamples[k].point] == kBoundary;
-                }
+                for (std::uint32_t p : membersOf[g]) any = any || onBoundary[p] == kBoundary;
                 groupOnBoundary[g] = any ? kBoundary : kInterior;
             }
         }
         for (auto& local : undone) local.clear();
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, fans.centres.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, nc, 256), [&](const tbb::blocked_range<size_t>& r) {
             auto& out = undone.local();
+            std::vector<FarEdge>& far = buffers.local();
             for (size_t i = r.begin(); i < r.end(); ++i) {
                 const FanShape shape = shapes[i];
                 if (shape == FanShape::Cycle) continue;
-                FarEdge* const first = fans.far.data() + fans.start[i];
-                FarEdge* const last = fans.far.data() + fans.start[i + 1];
                 const std::uint32_t v = fans.centres[i];
                 if (shape == FanShape::Chain) {
                     // Open: fine where the surface had a boundary there already.
@@ -388,9 +417,10 @@ SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>&
                     if (g != kNone && active[g]) out.push_back(g);
                 };
                 undo(v);
-                for (const FarEdge* e = first; e != last; ++e) {
-                    undo(e->first);
-                    undo(e->second);
+                fans.farEdges(i, kept, far);
+                for (const FarEdge& e : far) {
+                    undo(e.first);
+                    undo(e.second);
                 }
             }
         });
@@ -403,57 +433,99 @@ SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>&
         }
         if (!failed) break;
     }
+    fans = Fans(0, what);
+    madeFans.reset();
 
-    for (size_t g = 0; g < groups.size(); ++g) {
+    // The points of the merges that stand go where the merge puts them; those of the undone ones
+    // to where apart() says (found by one scan of the points, in point order).
+    bool anyUndone = false;
+    for (size_t g = 0; g < ng; ++g) {
         if (active[g]) {
-            st.mergedPoints += groups[g].end - groups[g].begin - 1;
-            continue;
+            st.mergedPoints += groups.size[g] - 1;
+            if (!groups.position.empty()) mesh.points[groups.first[g]] = groups.position[g];
+        } else {
+            anyUndone = true;
+            st.keptApart += groups.size[g] - 1;
+            if (trace) trace->undone.emplace_back(groups.first[g], groups.size[g] - 1);
         }
-        // Kept apart, each at its own position (SamplePoint::apart).
-        for (size_t k = groups[g].begin; k < groups[g].end; ++k) mesh.points[atSamples[k].point] = atSamples[k].apart;
-        st.keptApart += groups[g].end - groups[g].begin - 1;
-        if (trace) trace->undone.emplace_back(atSamples[groups[g].begin].point, std::uint32_t(groups[g].end - groups[g].begin - 1));
     }
-    std::vector<std::uint8_t> keepAll = hugeVector<std::uint8_t>(nt, 1);
-    for (size_t i = 0; i < affected.size(); ++i) {
-        mesh.triangles[affected[i]] = merged[i];
-        keepAll[affected[i]] = keep[i];
-        if (!keep[i]) ++st.removedTriangles;
+    if (anyUndone) {
+        std::vector<std::uint32_t> rank(ng, 0);
+        for (size_t p = 0; p < np; ++p) {
+            const std::uint32_t g = groupOfPoint[p];
+            if (g != kNone && !active[g]) mesh.points[p] = apart(g, rank[g]++, std::uint32_t(p));
+        }
     }
 
     // Compact the triangles, then the points, keeping their order.
-    size_t out = 0;
-    if (trace) {
-        checkAllocation(saturatingMul(saturatingAdd(np, nt), sizeof(std::uint32_t)), what + " (what it keeps)");
-        trace->compacted = true;
-        trace->keptTriangles.reserve(nt);
-        trace->keptPoints.reserve(np);
-    }
-    for (size_t t = 0; t < nt; ++t) {
-        if (!keepAll[t]) continue;
-        if (trace) trace->keptTriangles.push_back(std::uint32_t(t));
-        mesh.triangles[out++] = mesh.triangles[t];
-    }
-    mesh.triangles.resize(out);
-    // 1 for a used point, then its new index + 1.
-    std::vector<std::uint32_t> index = hugeVector<std::uint32_t>(np);
-    for (const openvdb::Vec3I& tri : mesh.triangles) {
-        for (int k = 0; k < 3; ++k) index[tri[k]] = 1;
-    }
-    std::uint32_t next = 0;
-    for (size_t i = 0; i < np; ++i) {
-        if (!index[i]) continue;
-        index[i] = ++next;
-        mesh.points[next - 1] = mesh.points[i];
-        if (trace) trace->keptPoints.push_back(std::uint32_t(i));
-    }
-    st.unusedPoints = np - next;
-    mesh.points.resize(next);
-    tbb::parallel_for(size_t(0), mesh.triangles.size(), [&](size_t t) {
-        openvdb::Vec3I& tri = mesh.triangles[t];
-        for (int k = 0; k < 3; ++k) tri[k] = index[tri[k]] - 1;
+    const std::vector<std::uint32_t> keptTriangles = parallelPack(nt, kept);
+    st.removedTriangles = nt - keptTriangles.size();
+    std::unique_ptr<std::atomic<std::uint8_t>[]> used(new std::atomic<std::uint8_t>[np]);
+    adviseHugePages(used.get(), np);
+    forEachIndex(np, [&](size_t p) { used[p].store(0, std::memory_order_relaxed); });
+    std::vector<openvdb::Vec3I> triangles;
+    resizeForWriting(triangles, keptTriangles.size());
+    forEachIndex(keptTriangles.size(), [&](size_t i) {
+        const openvdb::Vec3I tri = mergedTriangle(mesh.triangles[keptTriangles[i]]);
+        for (int k = 0; k < 3; ++k) used[tri[k]].store(1, std::memory_order_relaxed);
+        triangles[i] = tri;
     });
+    std::vector<openvdb::Vec3I>().swap(mesh.triangles);
+    const std::vector<std::uint32_t> keptPoints =
+        parallelPack(np, [&](size_t p) { return used[p].load(std::memory_order_relaxed) != 0; });
+    used.reset();
+    st.unusedPoints = np - keptPoints.size();
+    std::vector<std::uint32_t> index = hugeVector<std::uint32_t>(np); // new index of each kept point
+    std::vector<openvdb::Vec3s> points;
+    resizeForWriting(points, keptPoints.size());
+    forEachIndex(keptPoints.size(), [&](size_t i) {
+        index[keptPoints[i]] = std::uint32_t(i);
+        points[i] = mesh.points[keptPoints[i]];
+    });
+    mesh.points.swap(points);
+    std::vector<openvdb::Vec3s>().swap(points);
+    forEachIndex(triangles.size(), [&](size_t t) {
+        openvdb::Vec3I& tri = triangles[t];
+        for (int k = 0; k < 3; ++k) tri[k] = index[tri[k]];
+    });
+    mesh.triangles.swap(triangles);
+    if (trace) {
+        trace->compacted = true;
+        trace->keptTriangles = keptTriangles;
+        trace->keptPoints = keptPoints;
+    }
     return st;
+}
+
+SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>& atSamples, SampleWeldTrace* trace)
+{
+    if (trace) *trace = SampleWeldTrace();
+    if (atSamples.empty()) return SampleWeldStats();
+    tbb::parallel_sort(atSamples.begin(), atSamples.end());
+    // The samples with several points: each a group, of atSamples[begin[g], begin[g] + size[g]).
+    SampleGroups groups;
+    std::vector<size_t> begin;
+    for (size_t i = 0; i < atSamples.size();) {
+        size_t j = i + 1;
+        while (j < atSamples.size() && atSamples[j].sample == atSamples[i].sample) ++j;
+        if (j - i > 1) {
+            begin.push_back(i);
+            groups.first.push_back(atSamples[i].point);
+            groups.size.push_back(std::uint32_t(j - i));
+        }
+        i = j;
+    }
+    if (groups.first.empty()) return SampleWeldStats();
+    const size_t np = mesh.points.size();
+    checkAllocation(saturatingMul(np, sizeof(std::uint32_t)),
+        "welding the points that lie on samples (" + std::to_string(np) + " points)");
+    groups.groupOfPoint = hugeVector<std::uint32_t>(np, kNone);
+    tbb::parallel_for(size_t(0), groups.first.size(), [&](size_t g) {
+        for (size_t k = begin[g]; k < begin[g] + groups.size[g]; ++k) groups.groupOfPoint[atSamples[k].point] = std::uint32_t(g);
+    });
+    // A group's points in ascending order are its records in order (sorted by sample, then point).
+    return weldSampleGroups(mesh, groups,
+        [&](std::uint32_t g, std::uint32_t rank, std::uint32_t) { return atSamples[begin[g] + rank].apart; }, trace);
 }
 
 } // namespace detail

@@ -22,6 +22,7 @@
 #include <bccvdb/extract/Extract.h>
 
 #include <cstdint>
+#include <functional>
 #include <vector>
 
 namespace bccvdb {
@@ -99,15 +100,35 @@ struct SampleWeldTrace {
     std::vector<std::pair<std::uint32_t, std::uint32_t>> undone;
 };
 
-/// @brief Merge the points of @a atSamples per sample (the lowest index stays), drop the faces
-/// that became degenerate and the points left unused. A sample's merge is undone when the
-/// triangles around a point it touches no longer form one fan (closed, or open where the
-/// extractor's surface already had a boundary there), so an oriented 2-manifold stays one, with
-/// its boundary (the check repeats until no merge fails). @a atSamples is consumed
-/// (sorted). The mesh must hold triangles only (the extractor's output). Parallel (TBB), and
-/// the same mesh for any thread count; memory: a few words per point and per triangle, checked
-/// against the bound (MemoryBudget.h); nothing when @a atSamples is empty.
+/// The points to merge, one group per sample, as weldSampleGroups() takes them.
+struct SampleGroups {
+    static constexpr std::uint32_t kNone = ~std::uint32_t(0);
+    std::vector<std::uint32_t> groupOfPoint; ///< by point: its group, or kNone
+    std::vector<std::uint32_t> first;        ///< by group, in the samples' key order: its lowest point, which stays
+    std::vector<std::uint32_t> size;         ///< by group: how many points it merges (at least 2)
+    /// By group: where the point that stays goes when the merge stands (snapping's warped
+    /// sample); empty when the points are there already (a sample exactly at the isovalue).
+    std::vector<openvdb::Vec3s> position;
+};
+
+/// Where the point @a point, the @a rank-th lowest of group @a group, goes when its group's merge
+/// is undone (SamplePoint::apart).
+using KeptApartFn = std::function<openvdb::Vec3s(std::uint32_t group, std::uint32_t rank, std::uint32_t point)>;
+
+/// @brief Merge each group's points into its lowest one, drop the faces that became degenerate
+/// and the points left unused. A group's merge is undone when the triangles around a point it
+/// touches no longer form one fan (closed, or open where the extractor's surface already had a
+/// boundary there), so an oriented 2-manifold stays one, with its boundary (the check repeats
+/// until no merge fails); the points of an undone group go to @a apart. The mesh must hold
+/// triangles only (the extractor's output). Parallel (TBB), and the same mesh for any thread
+/// count; memory: a few words per point and per triangle, checked against the bound
+/// (MemoryBudget.h); nothing when there are no groups.
 /// @param trace  when given, gets what was kept (SampleWeldTrace)
+SampleWeldStats weldSampleGroups(
+    PolygonMesh& mesh, const SampleGroups& groups, const KeptApartFn& apart, SampleWeldTrace* trace = nullptr);
+
+/// @brief weldSampleGroups() on the samples of @a atSamples that hold several points (the lowest
+/// index stays; a sample's lone point is left as it is). @a atSamples is consumed (sorted).
 SampleWeldStats weldPointsAtSamples(
     PolygonMesh& mesh, std::vector<SamplePoint>& atSamples, SampleWeldTrace* trace = nullptr);
 
