@@ -1133,7 +1133,7 @@ ExtractionResult extractImpl(const TreeT& primaryTree, const TreeT* secondaryTre
         if (options.snap > 0.0 && !region) {
             checkAllocation(saturatingMul(points, kSnapBytesPerPoint),
                 purpose.str() + " (snapping " + std::to_string(points) + " points)");
-            snapRecords.reset(new SnapRecords(size_t(points)));
+            snapRecords.reset(new SnapRecords(size_t(points), SnapRecords::Start::Unwritten));
             ex.snapping = snapRecords.get();
         }
         ex.generateAll(mesh, triBase);

@@ -385,7 +385,7 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
                                 kSnapBytesPerPoint),
                 "merging region meshes (snapping " + std::to_string(mesh.points.size()) +
                     " points)");
-            SnapRecords snap(mesh.points.size());
+            SnapRecords snap(mesh.points.size(), SnapRecords::Start::Halfway);
             tbb::parallel_for(
                 size_t(0), keys.size(), [&](size_t p) { snap.crossings[p].ends = edgeEnds(keys[p]); });
             // Each violating crossing's place from its edge's first end, as the generate pass

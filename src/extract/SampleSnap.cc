@@ -11,6 +11,7 @@
 #include <atomic>
 #include <memory>
 #include <limits>
+#include <type_traits>
 
 namespace bccvdb {
 namespace detail {
@@ -79,16 +80,22 @@ private:
 
 } // namespace
 
-SnapRecords::SnapRecords(size_t points)
+SnapRecords::SnapRecords(size_t points, Start start)
 {
-    resizeForWriting(crossings, points); // each Crossing() as resize() makes it
+    static_assert(std::is_trivially_default_constructible<Crossing>::value, "records are made unwritten");
+    crossings.allocate(points);
+    if (start == Start::Halfway) {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, points, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t p = r.begin(); p < r.end(); ++p) crossings[p] = {{{0, 0}}, 0.5};
+        });
+    }
 }
 
 SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, const SnapRecords& records,
     const openvdb::math::Transform& xform, double snap, SampleWeldTrace* trace)
 {
     if (trace) *trace = SampleWeldTrace();
-    const std::vector<SnapRecords::Crossing>& crossings = records.crossings;
+    const Buffer<SnapRecords::Crossing>& crossings = records.crossings;
     // The violations: each crossing within snap of an end violates that end (one at most, as
     // snap < 0.5).
     std::vector<ViolatedSample> violated = parallelCollect<ViolatedSample>(crossings.size(),

@@ -10,6 +10,7 @@
 // the triangles that collapse, and puts back where they were the points of any merge it undoes.
 #pragma once
 
+#include "HugePages.h"
 #include "SampleWeld.h"
 
 #include <bccvdb/core/PolygonMesh.h>
@@ -25,17 +26,19 @@ namespace detail {
 
 /// What the extractor's generate pass records when it snaps: for each point, its edge's two ends
 /// and where along the edge it lies. (Every point of the extractor's is a crossing, MMH's spine
-/// points included, so the generate pass writes every record; the merge of region meshes,
-/// Region.cc, writes the ends of all and the place of those that violate, and the initial
-/// record, halfway, violates nothing.)
+/// points included, so the generate pass writes every record and the records start unwritten;
+/// the merge of region meshes, Region.cc, starts them halfway, where a crossing violates
+/// nothing, then writes the ends of all and the place of those that violate.)
 struct SnapRecords {
     struct Crossing {
-        std::array<std::uint64_t, 2> ends{{0, 0}}; ///< the samplePointKey of its edge's two ends
-        double t = 0.5;                           ///< its place from ends[0] (0) to ends[1] (1)
+        std::array<std::uint64_t, 2> ends; ///< the samplePointKey of its edge's two ends
+        double t;                          ///< its place from ends[0] (0) to ends[1] (1)
     };
-    std::vector<Crossing> crossings; ///< by point index
-    /// Room for @a points records, each initialised (on huge pages).
-    explicit SnapRecords(size_t points);
+    Buffer<Crossing> crossings; ///< by point index (on huge pages)
+    enum class Start { Unwritten, Halfway };
+    /// Room for @a points records: unwritten (each thread first touches what it writes), or each
+    /// at t = 0.5 between ends 0 and 0.
+    SnapRecords(size_t points, Start start);
 };
 
 /// What snapping allocates per point at most, to check against the bound before it starts: the

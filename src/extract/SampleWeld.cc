@@ -11,6 +11,8 @@
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
+#include <cstring>
+#include <type_traits>
 #include <array>
 #include <atomic>
 #include <limits>
@@ -94,10 +96,10 @@ namespace {
 
 constexpr std::uint32_t kNone = SampleGroups::kNone;
 
-/// A triangle around a fan's centre: its far edge and the triangle.
+/// A triangle around a fan's centre: its far edge (a, b) and the triangle. (Plain members, so
+/// that an array of them is not zero-filled when it is made.)
 struct FanTriangle {
-    FarEdge edge;
-    std::uint32_t triangle;
+    std::uint32_t a, b, triangle;
 };
 
 /// The triangles around each of a set of points (the fan centres), gathered in parallel: centre
@@ -146,14 +148,18 @@ public:
             start[i + 1] = start[i] + count[i + 1].load(std::memory_order_relaxed);
             count[i].store(start[i], std::memory_order_relaxed); // now each centre's fill cursor
         }
-        if (around.capacity() < start.back()) checkAllocation(saturatingMul(start.back(), sizeof(FanTriangle)), mWhat);
-        reserveHuge(around, start.back());
-        around.resize(start.back());
+        if (around.size() < start.back()) {
+            // (Not zero-filled: the threads first touch what they write. Kept from round to round
+            // while it is large enough.)
+            checkAllocation(saturatingMul(start.back(), sizeof(FanTriangle)), mWhat);
+            around = Buffer<FanTriangle>();
+            around.allocate(start.back());
+        }
         forAll([&](const openvdb::Vec3I& tri, std::uint32_t t) {
             for (int k = 0; k < 3; ++k) {
                 const std::uint32_t s = mSlot[tri[k]].load(std::memory_order_relaxed);
                 if (s != kNone) {
-                    around[count[s].fetch_add(1, std::memory_order_relaxed)] = {{tri[(k + 1) % 3], tri[(k + 2) % 3]}, t};
+                    around[count[s].fetch_add(1, std::memory_order_relaxed)] = {tri[(k + 1) % 3], tri[(k + 2) % 3], t};
                 }
             }
         });
@@ -168,13 +174,13 @@ public:
     {
         out.clear();
         for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
-            if (keep(around[k].triangle)) out.push_back(around[k].edge);
+            if (keep(around[k].triangle)) out.emplace_back(around[k].a, around[k].b);
         }
     }
 
     std::vector<std::uint32_t> centres; ///< ascending
     std::vector<std::uint32_t> start;   ///< centres.size() + 1 offsets into around
-    std::vector<FanTriangle> around;
+    Buffer<FanTriangle> around;         ///< (possibly longer than start.back())
 
 private:
     std::unique_ptr<std::atomic<std::uint32_t>[]> mSlot; ///< each point's place among the centres
@@ -189,6 +195,37 @@ void forEachIndex(size_t n, const Fn& fn)
     tbb::parallel_for(tbb::blocked_range<size_t>(0, n, 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t i = r.begin(); i < r.end(); ++i) fn(i);
     });
+}
+
+/// Keep the elements i of @a v with keep(i), in order, as make(i, j) makes them (j: the place
+/// it goes), in place and in parallel: each chunk moves what it keeps to its own start, then the
+/// chunks move down to their places, one after another. @return the elements kept
+template<typename T, typename KeepFn, typename MakeFn>
+size_t compactInPlace(std::vector<T>& v, const KeepFn& keep, const MakeFn& make)
+{
+    static_assert(std::is_trivially_copyable<T>::value, "chunks are moved with memmove");
+    constexpr size_t kChunk = 1 << 16;
+    const size_t n = v.size(), chunks = (n + kChunk - 1) / kChunk;
+    std::vector<size_t> offset(chunks + 1, 0);
+    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+        size_t k = 0;
+        for (size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i) k += keep(i) ? 1 : 0;
+        offset[c + 1] = k;
+    });
+    for (size_t c = 0; c < chunks; ++c) offset[c + 1] += offset[c];
+    tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+        size_t j = c * kChunk;
+        for (size_t i = c * kChunk, e = std::min(n, i + kChunk); i < e; ++i) {
+            if (!keep(i)) continue;
+            const T kept = make(i, offset[c] + (j - c * kChunk)); // (make() may read v[i])
+            v[j++] = kept;
+        }
+    });
+    for (size_t c = 1; c < chunks; ++c) {
+        std::memmove(static_cast<void*>(v.data() + offset[c]), v.data() + c * kChunk, (offset[c + 1] - offset[c]) * sizeof(T));
+    }
+    v.resize(offset.back());
+    return offset.back();
 }
 
 } // namespace
@@ -313,11 +350,10 @@ SampleWeldStats weldSampleGroups(
                 sides.clear();
                 for (std::uint32_t k = fans.start[i]; k < fans.start[i + 1]; ++k) {
                     const FanTriangle& f = fans.around[k];
-                    if (!keep[f.triangle] || f.edge.first < v || f.edge.second < v) continue;
+                    if (!keep[f.triangle] || f.a < v || f.b < v) continue;
                     // (v, a, b) is a rotation of the triangle as stored; sorting its corners takes an
                     // odd permutation when a > b.
-                    sides.push_back({std::min(f.edge.first, f.edge.second), std::max(f.edge.first, f.edge.second),
-                        f.triangle, f.edge.first > f.edge.second});
+                    sides.push_back({std::min(f.a, f.b), std::max(f.a, f.b), f.triangle, f.a > f.b});
                 }
                 std::sort(sides.begin(), sides.end());
                 for (size_t a0 = 0; a0 < sides.size();) {
@@ -457,43 +493,35 @@ SampleWeldStats weldSampleGroups(
         }
     }
 
-    // Compact the triangles, then the points, keeping their order.
-    const std::vector<std::uint32_t> keptTriangles = parallelPack(nt, kept);
-    st.removedTriangles = nt - keptTriangles.size();
+    // Compact the points, then the triangles, keeping their order: first which points the kept
+    // triangles use and their new indices.
     std::unique_ptr<std::atomic<std::uint8_t>[]> used(new std::atomic<std::uint8_t>[np]);
     adviseHugePages(used.get(), np);
     forEachIndex(np, [&](size_t p) { used[p].store(0, std::memory_order_relaxed); });
-    std::vector<openvdb::Vec3I> triangles;
-    resizeForWriting(triangles, keptTriangles.size());
-    forEachIndex(keptTriangles.size(), [&](size_t i) {
-        const openvdb::Vec3I tri = mergedTriangle(mesh.triangles[keptTriangles[i]]);
+    forEachIndex(nt, [&](size_t t) {
+        if (!keep[t]) return;
+        const openvdb::Vec3I tri = mergedTriangle(mesh.triangles[t]);
         for (int k = 0; k < 3; ++k) used[tri[k]].store(1, std::memory_order_relaxed);
-        triangles[i] = tri;
     });
-    std::vector<openvdb::Vec3I>().swap(mesh.triangles);
-    const std::vector<std::uint32_t> keptPoints =
-        parallelPack(np, [&](size_t p) { return used[p].load(std::memory_order_relaxed) != 0; });
-    used.reset();
-    st.unusedPoints = np - keptPoints.size();
-    std::vector<std::uint32_t> index = hugeVector<std::uint32_t>(np); // new index of each kept point
-    std::vector<openvdb::Vec3s> points;
-    resizeForWriting(points, keptPoints.size());
-    forEachIndex(keptPoints.size(), [&](size_t i) {
-        index[keptPoints[i]] = std::uint32_t(i);
-        points[i] = mesh.points[keptPoints[i]];
-    });
-    mesh.points.swap(points);
-    std::vector<openvdb::Vec3s>().swap(points);
-    forEachIndex(triangles.size(), [&](size_t t) {
-        openvdb::Vec3I& tri = triangles[t];
-        for (int k = 0; k < 3; ++k) tri[k] = index[tri[k]];
-    });
-    mesh.triangles.swap(triangles);
+    auto isUsed = [&](size_t p) { return used[p].load(std::memory_order_relaxed) != 0; };
     if (trace) {
         trace->compacted = true;
-        trace->keptTriangles = keptTriangles;
-        trace->keptPoints = keptPoints;
+        trace->keptTriangles = parallelPack(nt, kept);
+        trace->keptPoints = parallelPack(np, isUsed);
     }
+    Buffer<std::uint32_t> index; // the new index of each used point
+    index.allocate(np);
+    const size_t keptPoints = compactInPlace(mesh.points, isUsed, [&](size_t p, size_t to) {
+        index[p] = std::uint32_t(to);
+        return mesh.points[p];
+    });
+    used.reset();
+    st.unusedPoints = np - keptPoints;
+    const size_t keptTriangles = compactInPlace(mesh.triangles, kept, [&](size_t t, size_t) {
+        const openvdb::Vec3I tri = mergedTriangle(mesh.triangles[t]);
+        return openvdb::Vec3I(index[tri[0]], index[tri[1]], index[tri[2]]);
+    });
+    st.removedTriangles = nt - keptTriangles;
     return st;
 }
 
