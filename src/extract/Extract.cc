@@ -1148,7 +1148,7 @@ ExtractionResult extractImpl(const TreeT& primaryTree, const TreeT* secondaryTre
         } else if (snapRecords) {
             // (Snapping records no points at samples of its own: a crossing exactly at a sample
             // violates it.)
-            recordWeld(snapPointsToSamples(mesh, *snapRecords, xform, options.snap), st);
+            recordWeld(snapPointsToSamples(mesh, std::move(*snapRecords), xform, options.snap), st);
             snapRecords.reset();
         } else if (options.weldSamplePoints) {
             std::vector<SamplePoint> atSamples;

@@ -402,7 +402,7 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
                 }
                 c.t = c.ends[0] == r.sample ? r.fraction : 1.0 - r.fraction;
             }
-            recordWeld(snapPointsToSamples(mesh, snap, *xform, snapFraction, traced), st);
+            recordWeld(snapPointsToSamples(mesh, std::move(snap), *xform, snapFraction, traced), st);
         } else {
             std::vector<SamplePoint> atSamples;
             for (const Record& r : records) {

@@ -42,6 +42,8 @@ struct Warped {
 class WarpedTable
 {
 public:
+    /// Built in parallel: a slot is claimed by compare-and-swap, and as the keys are distinct the
+    /// table finds each whatever the order of the claims.
     explicit WarpedTable(const std::vector<Warped>& warped) : mWarped(warped)
     {
         size_t capacity = 16;
@@ -51,17 +53,24 @@ public:
             --mShift;
         }
         mMask = capacity - 1;
-        mSlots = hugeVector<std::uint32_t>(capacity, kEmpty);
-        for (size_t i = 0; i < warped.size(); ++i) {
-            size_t s = slotOf(warped[i].sample);
-            while (mSlots[s] != kEmpty) s = (s + 1) & mMask;
-            mSlots[s] = std::uint32_t(i);
-        }
+        mSlots.reset(new std::atomic<std::uint32_t>[capacity]);
+        adviseHugePages(mSlots.get(), capacity * sizeof(std::atomic<std::uint32_t>));
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, capacity, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t s = r.begin(); s < r.end(); ++s) mSlots[s].store(kEmpty, std::memory_order_relaxed);
+        });
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, warped.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                for (size_t s = slotOf(warped[i].sample);; s = (s + 1) & mMask) {
+                    std::uint32_t expected = kEmpty;
+                    if (mSlots[s].compare_exchange_strong(expected, std::uint32_t(i), std::memory_order_relaxed)) break;
+                }
+            }
+        });
     }
     const Warped* find(std::uint64_t key) const
     {
         for (size_t s = slotOf(key);; s = (s + 1) & mMask) {
-            const std::uint32_t i = mSlots[s];
+            const std::uint32_t i = mSlots[s].load(std::memory_order_relaxed);
             if (i == kEmpty) return nullptr;
             if (mWarped[i].sample == key) return &mWarped[i];
         }
@@ -73,7 +82,7 @@ private:
     /// lattice bit and each coordinate), so that neighbouring samples spread over the table.
     size_t slotOf(std::uint64_t key) const { return size_t((key * 0x9E3779B97F4A7C15ull) >> mShift); }
     const std::vector<Warped>& mWarped;
-    std::vector<std::uint32_t> mSlots;
+    std::unique_ptr<std::atomic<std::uint32_t>[]> mSlots;
     size_t mMask = 0;
     int mShift = 60; ///< 64 - log2(capacity)
 };
@@ -91,7 +100,7 @@ SnapRecords::SnapRecords(size_t points, Start start)
     }
 }
 
-SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, const SnapRecords& records,
+SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, SnapRecords&& records,
     const openvdb::math::Transform& xform, double snap, SampleWeldTrace* trace)
 {
     if (trace) *trace = SampleWeldTrace();
@@ -110,12 +119,12 @@ SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, const SnapRecords& record
     // The warped samples, each with its nearest violating crossing's position (ties: the lower
     // point index, so that the result does not depend on the threads).
     tbb::parallel_sort(violated.begin(), violated.end());
-    std::vector<Warped> warped;
-    for (size_t i = 0; i < violated.size(); ++i) {
-        if (i == 0 || violated[i].sample != violated[i - 1].sample) {
-            warped.push_back({violated[i].sample, mesh.points[violated[i].point]});
-        }
-    }
+    auto firstOfSample = [&](size_t i) { return i == 0 || violated[i].sample != violated[i - 1].sample; };
+    std::vector<Warped> warped = parallelCollect<Warped>(violated.size(), [&](size_t i) { return firstOfSample(i) ? 1 : 0; },
+        [&](size_t i, Warped* o) {
+            if (firstOfSample(i)) *o++ = {violated[i].sample, mesh.points[violated[i].point]};
+            return o;
+        });
     std::vector<ViolatedSample>().swap(violated); // (= {} would keep the capacity)
     const WarpedTable table(warped);
 
@@ -182,17 +191,35 @@ SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, const SnapRecords& record
     std::vector<std::uint32_t>().swap(to);
     // A point of an undone merge stays at its own crossing, unless that is exactly its warped
     // sample's position and the sample itself: then a little way along its edge, as the weld does
-    // for such points.
+    // for such points. Those are found now, so that the records go before the weld.
+    struct Apart {
+        std::uint32_t point;
+        openvdb::Vec3s position;
+    };
+    const std::vector<Apart> exact = parallelCollect<Apart>(crossings.size(),
+        [&](size_t p) {
+            const std::uint32_t g = groups.groupOfPoint[p];
+            if (g == kNone || mesh.points[p] != groups.position[g]) return 0;
+            const openvdb::Vec3d sample = xform.indexToWorld(samplePointIndexPosition(warped[warpedOfGroup[g]].sample));
+            return openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z())) == mesh.points[p] ? 1 : 0;
+        },
+        [&](size_t p, Apart* o) {
+            const std::uint32_t g = groups.groupOfPoint[p];
+            if (g == kNone || mesh.points[p] != groups.position[g]) return o;
+            const std::uint64_t key = warped[warpedOfGroup[g]].sample;
+            const openvdb::Vec3d sample = xform.indexToWorld(samplePointIndexPosition(key));
+            if (openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z())) != mesh.points[p]) return o;
+            const std::uint64_t other = crossings[p].ends[0] == key ? crossings[p].ends[1] : crossings[p].ends[0];
+            *o++ = {std::uint32_t(p), apartFromSample(sample, xform.indexToWorld(samplePointIndexPosition(other)))};
+            return o;
+        });
+    records = SnapRecords();
+    std::vector<Warped>().swap(warped);
     return weldSampleGroups(mesh, groups,
-        [&](std::uint32_t g, std::uint32_t, std::uint32_t p) {
-            const Warped& w = warped[warpedOfGroup[g]];
-            const openvdb::Vec3s here = mesh.points[p];
-            if (here != w.position) return here;
-            const std::uint64_t other =
-                crossings[p].ends[0] == w.sample ? crossings[p].ends[1] : crossings[p].ends[0];
-            const openvdb::Vec3d sample = xform.indexToWorld(samplePointIndexPosition(w.sample));
-            if (openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z())) != here) return here;
-            return apartFromSample(sample, xform.indexToWorld(samplePointIndexPosition(other)));
+        [&](std::uint32_t, std::uint32_t, std::uint32_t p) {
+            const auto it = std::lower_bound(exact.begin(), exact.end(), p,
+                [](const Apart& a, std::uint32_t q) { return a.point < q; });
+            return it != exact.end() && it->point == p ? it->position : mesh.points[p];
         },
         trace);
 }

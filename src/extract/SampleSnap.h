@@ -39,6 +39,7 @@ struct SnapRecords {
     /// Room for @a points records: unwritten (each thread first touches what it writes), or each
     /// at t = 0.5 between ends 0 and 0.
     SnapRecords(size_t points, Start start);
+    SnapRecords() = default; ///< none
 };
 
 /// What snapping allocates per point at most, to check against the bound before it starts: the
@@ -53,8 +54,9 @@ constexpr size_t kSnapBytesPerPoint = sizeof(SnapRecords::Crossing) + 48;
 /// crossing exactly at the sample, a 1/1024 of its edge off it.
 /// @param xform  the volume's transform (for the samples' positions)
 /// @param snap   ExtractionOptions::snap
-/// @param trace  when given, gets what the weld kept (SampleWeldTrace)
-SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, const SnapRecords& records,
+/// @param records  consumed (freed before the weld)
+/// @param trace    when given, gets what the weld kept (SampleWeldTrace)
+SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, SnapRecords&& records,
     const openvdb::math::Transform& xform, double snap, SampleWeldTrace* trace = nullptr);
 
 } // namespace detail
