@@ -240,12 +240,12 @@ SampleWeldStats weldSampleGroups(
     const size_t np = mesh.points.size(), nt = mesh.triangles.size();
     const std::vector<std::uint32_t>& groupOfPoint = groups.groupOfPoint;
     // The weld's tables are checked against the bound as their sizes become known: first those
-    const std::string what = "welding the points that lie on samples (" + std::to_string(np) + " points)";
     // per point (its place among the fans' centres, whether it lay on the surface's boundary,
-    // whether it is used, its new index, the kept list and the compacted copy) and per triangle
-    // (whether it stays, the kept list and the compacted copy).
-    checkAllocation(saturatingAdd(saturatingMul(np, 3 * sizeof(std::uint32_t) + 2 + sizeof(openvdb::Vec3s)),
-                        saturatingMul(nt, 1 + sizeof(std::uint32_t) + sizeof(openvdb::Vec3I))),
+    // whether it is used, its new index, the trace's kept list) and per triangle (whether it
+    // stays, the trace's kept list); the fans' triangles are checked when they are counted.
+    const std::string what = "welding the points that lie on samples (" + std::to_string(np) + " points)";
+    checkAllocation(saturatingAdd(saturatingMul(np, 3 * sizeof(std::uint32_t) + 2),
+                        saturatingMul(nt, 1 + sizeof(std::uint32_t))),
         what);
     std::vector<std::uint8_t> active(ng, 1);
     auto target = [&](std::uint32_t p) {
