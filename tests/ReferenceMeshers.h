@@ -70,6 +70,79 @@ inline SampleKey sampleKey(const Sample& s)
     return SampleKey{int(s.lattice), s.ijk.x(), s.ijk.y(), s.ijk.z()};
 }
 
+/// What mergeReferencePoints() removed.
+struct ReferenceMergeCounts {
+    size_t collapsed = 0;     ///< triangles with a repeated corner
+    size_t oppositePairs = 0; ///< pairs of opposite triangles on the same three corners
+};
+
+/// The brute-force merge of a reference mesh's points: triangle corner i becomes point @a to[i]
+/// of @a points; triangles with a repeated corner go, then pairs of triangles on the same three
+/// corners with opposite orientations (the k-th of one orientation with the k-th of the other,
+/// in triangle order), then the points no triangle uses (the rest renumbered in order of first
+/// use).
+inline PolygonMesh mergeReferencePoints(const std::vector<openvdb::Vec3s>& points,
+    const std::vector<openvdb::Vec3I>& triangles, const std::vector<std::uint32_t>& to,
+    ReferenceMergeCounts* counts = nullptr)
+{
+    ReferenceMergeCounts c;
+    std::vector<openvdb::Vec3I> tris;
+    // Each distinct corner set, with the triangles on it of either orientation.
+    std::map<std::array<std::uint32_t, 3>, std::array<std::vector<size_t>, 2>> byCorners;
+    for (const openvdb::Vec3I& tri : triangles) {
+        const openvdb::Vec3I m(to[tri[0]], to[tri[1]], to[tri[2]]);
+        if (m[0] == m[1] || m[1] == m[2] || m[0] == m[2]) {
+            ++c.collapsed;
+            continue;
+        }
+        // Sorting three corners is an even or odd permutation: the orientation.
+        std::array<std::uint32_t, 3> k{m[0], m[1], m[2]};
+        int swaps = 0;
+        for (int pass = 0; pass < 2; ++pass) {
+            for (int i = 0; i < 2; ++i) {
+                if (k[size_t(i)] > k[size_t(i) + 1]) {
+                    std::swap(k[size_t(i)], k[size_t(i) + 1]);
+                    ++swaps;
+                }
+            }
+        }
+        byCorners[k][size_t(swaps % 2)].push_back(tris.size());
+        tris.push_back(m);
+    }
+    std::vector<bool> keep(tris.size(), true);
+    for (const auto& entry : byCorners) {
+        const auto& sides = entry.second;
+        const size_t pairs = std::min(sides[0].size(), sides[1].size());
+        for (size_t k = 0; k < pairs; ++k) keep[sides[0][k]] = keep[sides[1][k]] = false;
+        c.oppositePairs += pairs;
+    }
+    PolygonMesh out;
+    std::map<std::uint32_t, std::uint32_t> renumber;
+    for (size_t i = 0; i < tris.size(); ++i) {
+        if (!keep[i]) continue;
+        openvdb::Vec3I tri;
+        for (int k = 0; k < 3; ++k) {
+            const auto it = renumber.emplace(tris[i][k], std::uint32_t(out.points.size()));
+            if (it.second) out.points.push_back(points[tris[i][k]]);
+            tri[k] = it.first->second;
+        }
+        out.triangles.push_back(tri);
+    }
+    if (counts) *counts = c;
+    return out;
+}
+
+/// The active samples' index box of both lattices, grown by @a pad: the anchors a reference
+/// mesher visits.
+inline openvdb::CoordBBox activeAnchorBox(const BccFloatGrid& g, int pad)
+{
+    openvdb::CoordBBox box = g.primary().evalActiveVoxelBoundingBox();
+    box.expand(g.secondary().evalActiveVoxelBoundingBox());
+    box.expand(pad);
+    return box;
+}
+
+
 namespace detail {
 
 /// Points on lattice edges, one per edge, welded through a std::map.

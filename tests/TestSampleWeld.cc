@@ -74,50 +74,7 @@ PolygonMesh mergeByPosition(const PolygonMesh& in)
         const openvdb::Vec3s& p = in.points[i];
         to[i] = first.emplace(std::array<float, 3>{p.x(), p.y(), p.z()}, std::uint32_t(i)).first->second;
     }
-    // Each distinct corner set, with the triangles on it of either orientation.
-    std::map<std::array<std::uint32_t, 3>, std::pair<std::vector<size_t>, std::vector<size_t>>> bySet;
-    std::vector<openvdb::Vec3I> tris;
-    for (const openvdb::Vec3I& t : in.triangles) {
-        const openvdb::Vec3I m(to[t[0]], to[t[1]], to[t[2]]);
-        if (m[0] == m[1] || m[1] == m[2] || m[0] == m[2]) continue;
-        std::array<std::uint32_t, 3> c{m[0], m[1], m[2]};
-        // A rotation keeps the orientation, so the set's smallest corner first and then the
-        // order of the other two tell the orientation apart.
-        while (c[0] > c[1] || c[0] > c[2]) std::rotate(c.begin(), c.begin() + 1, c.end());
-        const bool flipped = c[1] > c[2];
-        if (flipped) std::swap(c[1], c[2]);
-        auto& [even, odd] = bySet[c];
-        (flipped ? odd : even).push_back(tris.size());
-        tris.push_back(m);
-    }
-    std::vector<bool> keep(tris.size(), true);
-    for (const auto& [set, pair] : bySet) {
-        for (size_t k = 0; k < std::min(pair.first.size(), pair.second.size()); ++k) {
-            keep[pair.first[k]] = keep[pair.second[k]] = false;
-        }
-    }
-    PolygonMesh out;
-    std::map<std::uint32_t, std::uint32_t> index;
-    for (size_t i = 0; i < tris.size(); ++i) {
-        if (!keep[i]) continue;
-        openvdb::Vec3I t;
-        for (int k = 0; k < 3; ++k) {
-            const auto it = index.emplace(tris[i][k], std::uint32_t(out.points.size()));
-            if (it.second) out.points.push_back(in.points[tris[i][k]]);
-            t[k] = it.first->second;
-        }
-        out.triangles.push_back(t);
-    }
-    return out;
-}
-
-/// The active samples' index box of both lattices, grown by @a pad.
-openvdb::CoordBBox anchorBox(const BccFloatGrid& g, int pad)
-{
-    openvdb::CoordBBox box = g.primary().evalActiveVoxelBoundingBox();
-    box.expand(g.secondary().evalActiveVoxelBoundingBox());
-    box.expand(pad);
-    return box;
+    return mergeReferencePoints(in.points, in.triangles, to);
 }
 
 } // namespace
@@ -133,7 +90,7 @@ TEST(SampleWeld, MtHasTheTopologyOfBruteForceMarchingTetrahedraMergedByPosition)
         const ExtractionResult r = extractIsosurface(g, 0.0, Method::MT, ExtractionOptions());
         if (r.stats.pointsKeptApart > 0) return;
         EXPECT_GT(r.stats.weldedPoints, 0u) << what << ": nothing was merged";
-        const PolygonMesh ref = mergeByPosition(referenceMarchingTetrahedra(g, 0.0, anchorBox(g, 2), CellRule::AnyActive));
+        const PolygonMesh ref = mergeByPosition(referenceMarchingTetrahedra(g, 0.0, activeAnchorBox(g, 2), CellRule::AnyActive));
         const MeshTopology a = analyseMeshTopology(r.mesh), b = analyseMeshTopology(ref);
         EXPECT_EQ(r.mesh.triangles.size(), ref.triangles.size()) << what;
         EXPECT_EQ(r.mesh.points.size(), ref.points.size()) << what;

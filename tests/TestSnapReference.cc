@@ -162,56 +162,13 @@ PolygonMesh bruteForceSnap(const BccFloatGrid& g, double iso, double alpha, cons
         if (it.second) merged.points.push_back(w.second);
         to[i] = it.first->second;
     }
-    // Triangles: a repeated corner removes one; then opposite pairs on the same three corners.
-    std::vector<openvdb::Vec3I> tris;
-    std::map<std::array<std::uint32_t, 3>, std::array<std::vector<size_t>, 2>> byCorners;
-    for (const openvdb::Vec3I& tri : mt.triangles) {
-        const openvdb::Vec3I m(to[tri[0]], to[tri[1]], to[tri[2]]);
-        if (m[0] == m[1] || m[1] == m[2] || m[0] == m[2]) {
-            ++counts.collapsed;
-            continue;
-        }
-        // Sorting three corners is an even or odd permutation: the orientation.
-        std::array<std::uint32_t, 3> c{m[0], m[1], m[2]};
-        int swaps = 0;
-        for (int pass = 0; pass < 2; ++pass)
-            for (int k = 0; k < 2; ++k)
-                if (c[k] > c[k + 1]) {
-                    std::swap(c[k], c[k + 1]);
-                    ++swaps;
-                }
-        byCorners[c][swaps % 2].push_back(tris.size());
-        tris.push_back(m);
-    }
-    std::vector<bool> keep(tris.size(), true);
-    for (const auto& [corners, sides] : byCorners) {
-        const size_t pairs = std::min(sides[0].size(), sides[1].size());
-        for (size_t k = 0; k < pairs; ++k) keep[sides[0][k]] = keep[sides[1][k]] = false;
-        counts.oppositePairs += pairs;
-    }
-    // Unused points go.
-    PolygonMesh out;
-    std::map<std::uint32_t, std::uint32_t> renumber;
-    for (size_t k = 0; k < tris.size(); ++k) {
-        if (!keep[k]) continue;
-        openvdb::Vec3I tri;
-        for (int c = 0; c < 3; ++c) {
-            const auto it = renumber.emplace(tris[k][c], std::uint32_t(out.points.size()));
-            if (it.second) out.points.push_back(merged.points[tris[k][c]]);
-            tri[c] = it.first->second;
-        }
-        out.triangles.push_back(tri);
-    }
+    // Triangles: a repeated corner removes one; then opposite pairs on the same three corners;
+    // then the unused points.
+    ReferenceMergeCounts removed;
+    PolygonMesh out = mergeReferencePoints(merged.points, mt.triangles, to, &removed);
+    counts.collapsed += removed.collapsed;
+    counts.oppositePairs += removed.oppositePairs;
     return out;
-}
-
-/// The active samples' index box of both lattices, grown by @a pad (as TestSampleWeld.cc).
-openvdb::CoordBBox anchorBox(const BccFloatGrid& g, int pad)
-{
-    openvdb::CoordBBox box = g.primary().evalActiveVoxelBoundingBox();
-    box.expand(g.secondary().evalActiveVoxelBoundingBox());
-    box.expand(pad);
-    return box;
 }
 
 /// A smooth random field: four cosine waves of random direction, wave number up to 5√3 and
@@ -278,7 +235,7 @@ CellRule cellRuleOf(Boundary b)
 PolygonMesh referenceSnap(const Case& c, double alpha, SnapCounts& counts)
 {
     ReferenceInfo info;
-    const PolygonMesh mt = referenceTableMesher(c.grid, c.iso, Method::MT, anchorBox(c.grid, 2), cellRuleOf(c.boundary), &info);
+    const PolygonMesh mt = referenceTableMesher(c.grid, c.iso, Method::MT, activeAnchorBox(c.grid, 2), cellRuleOf(c.boundary), &info);
     return bruteForceSnap(c.grid, c.iso, alpha, mt, info, counts);
 }
 
@@ -412,7 +369,7 @@ TEST(SnapReference, MtMatchesTheRuleOnTheDirectReferenceUpToQuadDiagonals)
             const ExtractionResult r = extractSnapped(c, alpha);
             if (r.stats.pointsKeptApart > 0) continue;
             ReferenceInfo info;
-            const PolygonMesh mt = referenceMarchingTetrahedra(c.grid, c.iso, anchorBox(c.grid, 2), cellRuleOf(c.boundary), &info);
+            const PolygonMesh mt = referenceMarchingTetrahedra(c.grid, c.iso, activeAnchorBox(c.grid, 2), cellRuleOf(c.boundary), &info);
             SnapCounts counts;
             const PolygonMesh ref = bruteForceSnap(c.grid, c.iso, alpha, mt, info, counts);
             ASSERT_EQ(counts.fractionTies, 0u) << what;
