@@ -1126,9 +1126,9 @@ ExtractionResult extractImpl(const TreeT& primaryTree, const TreeT* secondaryTre
             ex.regionAnchors = region->triangleAnchors.data();
         }
         progress.check();
-        // Snapping records each point's edge and place on it, then each point's warped sample and
-        // at most one weld record a point (SampleSnap.h): checked against the bound at most,
-        // before any is made.
+        // Snapping records each point's edge and place on it, then finds the warped samples and
+        // each point's group (SampleSnap.h): checked against the bound at most, before any is
+        // made (the weld checks its own tables).
         std::unique_ptr<SnapRecords> snapRecords;
         if (options.snap > 0.0 && !region) {
             checkAllocation(saturatingMul(points, kSnapBytesPerPoint),

@@ -126,7 +126,7 @@ SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, SnapRecords&& records,
             return o;
         });
     std::vector<ViolatedSample>().swap(violated); // (= {} would keep the capacity)
-    const WarpedTable table(warped);
+    std::unique_ptr<const WarpedTable> table(new WarpedTable(warped));
 
     // Every crossing on an edge that ends at a warped sample moves there (the nearer, if both ends
     // are warped): each warped sample's points, counted, and the lowest of them.
@@ -141,8 +141,8 @@ SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, SnapRecords&& records,
     });
     tbb::parallel_for(tbb::blocked_range<size_t>(0, crossings.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t p = r.begin(); p < r.end(); ++p) {
-            const Warped* a = table.find(crossings[p].ends[0]);
-            const Warped* b = table.find(crossings[p].ends[1]);
+            const Warped* a = table->find(crossings[p].ends[0]);
+            const Warped* b = table->find(crossings[p].ends[1]);
             const openvdb::Vec3s here = mesh.points[p];
             if (a && b && (b->position - here).lengthSqr() < (a->position - here).lengthSqr()) a = b;
             const Warped* w = a ? a : b;
@@ -189,6 +189,8 @@ SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, SnapRecords&& records,
         }
     });
     std::vector<std::uint32_t>().swap(to);
+    std::vector<std::uint32_t>().swap(groupOfWarped);
+    table.reset();
     // A point of an undone merge stays at its own crossing, unless that is exactly its warped
     // sample's position and the sample itself: then a little way along its edge, as the weld does
     // for such points. Those are found now, so that the records go before the weld.

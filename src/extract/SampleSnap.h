@@ -42,11 +42,14 @@ struct SnapRecords {
     SnapRecords() = default; ///< none
 };
 
-/// What snapping allocates per point at most, to check against the bound before it starts: the
-/// record, then the violations (at most one a point) beside the warped samples and their table,
-/// or after them each point's warped sample and group and each sample's count and lowest point
-/// (the weld checks its own tables).
-constexpr size_t kSnapBytesPerPoint = sizeof(SnapRecords::Crossing) + 48;
+/// What snapping allocates per point at most, to check against the bound before it starts (the
+/// weld checks its own tables). The worst case is every point violating a sample of its own:
+/// beside the record (24 bytes), first the violations and the warped samples (24 + 24), then
+/// the warped samples' table (up to 16), each point's warped sample (4), each sample's count and
+/// lowest point (8), group (4 + 4) and, per group of at least two points, its lowest point, size
+/// and position (10 a point), then each point's group (4) and the kept-apart places of the
+/// crossings exactly at their sample (16): at most 80 bytes beside the record at any time.
+constexpr size_t kSnapBytesPerPoint = sizeof(SnapRecords::Crossing) + 80;
 
 /// @brief Move every point whose edge ends at a violated sample to that sample's warped position
 /// (its nearest violating crossing), then weld each warped sample's points into one

@@ -261,7 +261,8 @@ SampleWeldStats weldSampleGroups(
 
     // Which triangles stay: those no merge changes, and the merged ones that keep three corners
     // and are not one of an opposite pair on the same three points (found below, from the fans).
-    std::vector<std::uint8_t> keep = hugeVector<std::uint8_t>(nt);
+    Buffer<std::uint8_t> keep; // (every round writes all of it)
+    keep.allocate(nt);
     auto kept = [&](std::uint32_t t) { return keep[t] != 0; };
     // Visitors over triangles for Fans::gather, in parallel.
     auto asMade = [&](auto&& fn) {
