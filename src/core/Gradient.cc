@@ -9,6 +9,7 @@
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 
+#include <array>
 #include <cmath>
 #include <cstdint>
 #include <vector>
@@ -63,21 +64,66 @@ Vec3d gridGradientWith(Accessor<TreeT>& acc, const openvdb::math::Transform& xfo
     return xform.baseMap()->applyIJT(latticeGradientIndex(acc, ijk), ijk);
 }
 
-/// Gradient at one BCC sample, in primary index units (T = 1, so every neighbour offset below is
-/// in units of T): 4/3·G₈ + 1/3·G₆ − 2/3·G₁₂ (docs/gradients.md).
+/// The values around one sample of one lattice, read from the leaves that hold them: the 27
+/// leaves around the sample's own leaf are looked up once, each when it is first read, and kept
+/// while the samples stay in that leaf (the gradients' neighbours lie within one index of the
+/// sample, so in those leaves). A value outside any leaf (a tile, the background) is read
+/// through the accessor. The values are exactly the accessor's.
 template<typename TreeT>
-Vec3d bccSampleGradientIndex(Accessor<TreeT>& primary, Accessor<TreeT>& secondary, const Sample& sample)
+class LeafNeighbourhood
+{
+public:
+    using ValueT = typename TreeT::ValueType;
+    static_assert(TreeT::LeafNodeType::LOG2DIM == 3, "the offsets below are for 8^3 leaves");
+    explicit LeafNeighbourhood(Accessor<TreeT>& acc) : mAcc(acc) {}
+
+    /// Look around the leaf that holds @a c from now on.
+    void centreOn(const Coord& c)
+    {
+        const Coord block(c.x() >> 3, c.y() >> 3, c.z() >> 3);
+        if (mValid && block == mBlock) return;
+        mBlock = block;
+        mValid = true;
+        for (auto& values : mValues) values = unprobed();
+    }
+
+    /// The value at @a c, within one leaf of the centre's. (Inlined into the gradient's 38 reads:
+    /// as a call it took a sixth of a `-mesh` run's time.)
+#if defined(__GNUC__)
+    __attribute__((always_inline))
+#endif
+    double at(const Coord& c)
+    {
+        const int d = ((c.x() >> 3) - mBlock.x() + 1) * 9 + ((c.y() >> 3) - mBlock.y() + 1) * 3 + ((c.z() >> 3) - mBlock.z() + 1);
+        const ValueT*& values = mValues[size_t(d)];
+        if (values == unprobed()) {
+            const auto* leaf = mAcc.probeConstLeaf(c);
+            values = leaf ? leaf->buffer().data() : nullptr; // (data() loads a delayed leaf)
+        }
+        return values ? double(values[(c.x() & 7) << 6 | (c.y() & 7) << 3 | (c.z() & 7)]) : double(mAcc.getValue(c));
+    }
+
+private:
+    static const ValueT* unprobed() { return reinterpret_cast<const ValueT*>(std::uintptr_t(1)); }
+    Accessor<TreeT>& mAcc;
+    Coord mBlock; ///< the centre leaf's origin / 8
+    bool mValid = false;
+    std::array<const ValueT*, 27> mValues{}; ///< each leaf's values, nullptr where none
+};
+
+/// Gradient at one BCC sample, in primary index units (T = 1, so every neighbour offset below is
+/// in units of T): 4/3·G₈ + 1/3·G₆ − 2/3·G₁₂ (docs/gradients.md). @a own and @a other read the
+/// sample's lattice and the other one (a function of a Coord to a double).
+template<typename OwnFn, typename OtherFn>
+Vec3d bccSampleGradientWith(OwnFn&& own, OtherFn&& other, const Sample& sample)
 {
     const bool isPrimary = sample.lattice == Lattice::Primary;
-    Accessor<TreeT>& other = isPrimary ? secondary : primary;
-    Accessor<TreeT>& own = isPrimary ? primary : secondary;
-    auto at = [](Accessor<TreeT>& acc, const Coord& c) { return double(acc.getValue(c)); };
     // G₈: primary p's nearest neighbours are secondary p − 1 + d for d in {0,1}³, at p − ½ + d;
     // secondary q's are primary q + d, at (q + ½) − ½ + d. Either way the offset is d − ½.
     Vec3d g8(0.0);
     for (int d = 0; d < 8; ++d) {
         const Coord bits(d & 1, (d >> 1) & 1, (d >> 2) & 1);
-        const double f = at(other, isPrimary ? sample.ijk - Coord(1) + bits : sample.ijk + bits);
+        const double f = other(isPrimary ? sample.ijk - Coord(1) + bits : sample.ijk + bits);
         for (int a = 0; a < 3; ++a) g8[a] += bits[a] ? f : -f;
     }
     g8 *= 0.25;
@@ -87,17 +133,41 @@ Vec3d bccSampleGradientIndex(Accessor<TreeT>& primary, Accessor<TreeT>& secondar
     for (int a = 0; a < 3; ++a) {
         Coord e(0);
         e[a] = 1;
-        g6[a] = 0.5 * (at(own, p + e) - at(own, p - e));
+        g6[a] = 0.5 * (own(p + e) - own(p - e));
         double sum = 0.0;
         for (int b = 0; b < 3; ++b) {
             if (b == a) continue;
             Coord f(0);
             f[b] = 1;
-            sum += at(own, p + e + f) - at(own, p - e + f) + at(own, p + e - f) - at(own, p - e - f);
+            sum += own(p + e + f) - own(p - e + f) + own(p + e - f) - own(p - e - f);
         }
         g12[a] = sum / 8.0;
     }
     return (4.0 / 3.0) * g8 + (1.0 / 3.0) * g6 - (2.0 / 3.0) * g12;
+}
+
+/// bccSampleGradientWith() through the trees' accessors.
+template<typename TreeT>
+Vec3d bccSampleGradientIndex(Accessor<TreeT>& primary, Accessor<TreeT>& secondary, const Sample& sample)
+{
+    const bool isPrimary = sample.lattice == Lattice::Primary;
+    Accessor<TreeT>& other = isPrimary ? secondary : primary;
+    Accessor<TreeT>& own = isPrimary ? primary : secondary;
+    return bccSampleGradientWith([&](const Coord& c) { return double(own.getValue(c)); },
+        [&](const Coord& c) { return double(other.getValue(c)); }, sample);
+}
+
+/// bccSampleGradientWith() through the leaves around the sample (LeafNeighbourhood).
+template<typename TreeT>
+Vec3d bccSampleGradientIndex(LeafNeighbourhood<TreeT>& primary, LeafNeighbourhood<TreeT>& secondary, const Sample& sample)
+{
+    const bool isPrimary = sample.lattice == Lattice::Primary;
+    LeafNeighbourhood<TreeT>& other = isPrimary ? secondary : primary;
+    LeafNeighbourhood<TreeT>& own = isPrimary ? primary : secondary;
+    primary.centreOn(sample.ijk);
+    secondary.centreOn(sample.ijk);
+    return bccSampleGradientWith([&](const Coord& c) { return own.at(c); }, [&](const Coord& c) { return other.at(c); },
+        sample);
 }
 
 /// The gradient at @a world: the samples' gradients (@a sampleGradient, a Sample to its
@@ -125,8 +195,8 @@ Vec3d bccGradientWith(SampleGradient&& sampleGradient, const openvdb::math::Tran
 /// normals are bit for bit those computed without it.
 class SampleGradientCache {
 public:
-    template<typename TreeT>
-    const Vec3d& get(Accessor<TreeT>& primary, Accessor<TreeT>& secondary, const Sample& sample)
+    template<typename Reader>
+    const Vec3d& get(Reader& primary, Reader& secondary, const Sample& sample)
     {
         const Coord& c = sample.ijk;
         const std::uint32_t h = (std::uint32_t(c.x()) * 73856093u) ^ (std::uint32_t(c.y()) * 19349663u) ^
@@ -172,7 +242,8 @@ std::vector<Vec3s> bccNormals(const BccGrid<TreeT>& grid, const PolygonMesh& mes
     std::vector<Vec3s> out(mesh.points.size());
     tbb::enumerable_thread_specific<SampleGradientCache> caches;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
-        Accessor<TreeT> p(grid.primary().tree()), s(grid.secondary().tree());
+        Accessor<TreeT> pa(grid.primary().tree()), sa(grid.secondary().tree());
+        LeafNeighbourhood<TreeT> p(pa), s(sa);
         SampleGradientCache& cache = caches.local();
         auto sampleGradient = [&](const Sample& sample) -> const Vec3d& { return cache.get(p, s, sample); };
         for (size_t i = r.begin(); i < r.end(); ++i) {
