@@ -12,6 +12,7 @@
 #include <array>
 #include <cmath>
 #include <cstdint>
+#include <memory>
 #include <vector>
 
 namespace bccvdb {
@@ -64,11 +65,10 @@ Vec3d gridGradientWith(Accessor<TreeT>& acc, const openvdb::math::Transform& xfo
     return xform.baseMap()->applyIJT(latticeGradientIndex(acc, ijk), ijk);
 }
 
-/// The values around one sample of one lattice, read from the leaves that hold them: the 27
-/// leaves around the sample's own leaf are looked up once, each when it is first read, and kept
-/// while the samples stay in that leaf (the gradients' neighbours lie within one index of the
-/// sample, so in those leaves). A value outside any leaf (a tile, the background) is read
-/// through the accessor. The values are exactly the accessor's.
+/// The values around one leaf of one lattice, read from the leaves that hold them: the 27
+/// leaves around the centre leaf are each looked up once, when first read, and kept while the
+/// centre stays. A value outside any leaf (a tile, the background) is read through the
+/// accessor. The values are exactly the accessor's.
 template<typename TreeT>
 class LeafNeighbourhood
 {
@@ -87,12 +87,24 @@ public:
         for (auto& values : mValues) values = unprobed();
     }
 
-    /// The value at @a c, within one leaf of the centre's. (Inlined into the gradient's 38 reads:
-    /// as a call it took a sixth of a `-mesh` run's time.)
+    /// The values of the leaf @a d (0..26, (dx + 1)·9 + (dy + 1)·3 + dz + 1) from the centre's, or
+    /// nullptr where there is no leaf.
+    const ValueT* leafValues(int d)
+    {
+        const ValueT*& values = mValues[size_t(d)];
+        if (values == unprobed()) {
+            const Coord c((mBlock.x() + d / 9 - 1) * 8, (mBlock.y() + (d / 3) % 3 - 1) * 8, (mBlock.z() + d % 3 - 1) * 8);
+            const auto* leaf = mAcc.probeConstLeaf(c);
+            values = leaf ? leaf->buffer().data() : nullptr; // (data() loads a delayed leaf)
+        }
+        return values;
+    }
+
+    /// The value at @a c as the tree holds it.
 #if defined(__GNUC__)
     __attribute__((always_inline))
 #endif
-    double at(const Coord& c)
+    ValueT value(const Coord& c)
     {
         const int d = ((c.x() >> 3) - mBlock.x() + 1) * 9 + ((c.y() >> 3) - mBlock.y() + 1) * 3 + ((c.z() >> 3) - mBlock.z() + 1);
         const ValueT*& values = mValues[size_t(d)];
@@ -100,7 +112,7 @@ public:
             const auto* leaf = mAcc.probeConstLeaf(c);
             values = leaf ? leaf->buffer().data() : nullptr; // (data() loads a delayed leaf)
         }
-        return values ? double(values[(c.x() & 7) << 6 | (c.y() & 7) << 3 | (c.z() & 7)]) : double(mAcc.getValue(c));
+        return values ? values[(c.x() & 7) << 6 | (c.y() & 7) << 3 | (c.z() & 7)] : mAcc.getValue(c);
     }
 
 private:
@@ -157,18 +169,97 @@ Vec3d bccSampleGradientIndex(Accessor<TreeT>& primary, Accessor<TreeT>& secondar
         [&](const Coord& c) { return double(other.getValue(c)); }, sample);
 }
 
-/// bccSampleGradientWith() through the leaves around the sample (LeafNeighbourhood).
+/// Both lattices' values around a few leaves, each copied once into a dense window (the leaf's
+/// 8³ samples and one sample beyond each face, 10³ a lattice, copied row by row from the leaves'
+/// value arrays), so that a sample's 38 neighbours (within one index of it on either lattice:
+/// docs/gradients.md) are array reads at fixed offsets. The mesh's points come block by block,
+/// and the samples their tetrahedra use lie in their block's leaf or its neighbours', so the 16
+/// most recently used windows are kept: on the radius-400 sphere each window serves 50 samples,
+/// and the samples' gradients in a `-mesh` run take about half the time they took through the
+/// accessor (docs/gradients.md, "Cost"). The values are exactly the trees', so the gradients are
+/// bccSampleGradientIndex()'s bit for bit.
 template<typename TreeT>
-Vec3d bccSampleGradientIndex(LeafNeighbourhood<TreeT>& primary, LeafNeighbourhood<TreeT>& secondary, const Sample& sample)
+class ValueWindows
 {
-    const bool isPrimary = sample.lattice == Lattice::Primary;
-    LeafNeighbourhood<TreeT>& other = isPrimary ? secondary : primary;
-    LeafNeighbourhood<TreeT>& own = isPrimary ? primary : secondary;
-    primary.centreOn(sample.ijk);
-    secondary.centreOn(sample.ijk);
-    return bccSampleGradientWith([&](const Coord& c) { return own.at(c); }, [&](const Coord& c) { return other.at(c); },
-        sample);
-}
+public:
+    using ValueT = typename TreeT::ValueType;
+    ValueWindows(const TreeT& primary, const TreeT& secondary)
+        : mPrimary(primary), mSecondary(secondary), mReaders{{LeafNeighbourhood<TreeT>(mPrimary), LeafNeighbourhood<TreeT>(mSecondary)}}
+    {
+    }
+    ValueWindows(const ValueWindows&) = delete; // (the readers refer to the accessors)
+    ValueWindows& operator=(const ValueWindows&) = delete;
+
+    /// The gradient at @a sample, as bccSampleGradientIndex() computes it through the accessors.
+    Vec3d gradient(const Sample& sample)
+    {
+        const Window& w = windowOf(sample.ijk);
+        const int own = sample.lattice == Lattice::Primary ? 0 : 1;
+        const Coord base(w.block.x() * 8 - 1, w.block.y() * 8 - 1, w.block.z() * 8 - 1);
+        auto read = [&](int l, const Coord& c) {
+            return double(w.values[size_t(l)][size_t(((c.x() - base.x()) * kSide + (c.y() - base.y())) * kSide + (c.z() - base.z()))]);
+        };
+        return bccSampleGradientWith([&](const Coord& c) { return read(own, c); },
+            [&](const Coord& c) { return read(1 - own, c); }, sample);
+    }
+
+private:
+    static constexpr int kSide = 10, kWindows = 16;
+    struct Window {
+        Coord block; ///< the leaf's origin / 8
+        std::uint64_t used = 0;
+        bool filled = false;
+        std::array<std::array<ValueT, kSide * kSide * kSide>, 2> values; ///< by lattice
+    };
+
+    const Window& windowOf(const Coord& ijk)
+    {
+        const Coord block(ijk.x() >> 3, ijk.y() >> 3, ijk.z() >> 3);
+        Window* oldest = &mWindows[0];
+        for (Window& w : mWindows) {
+            if (w.filled && w.block == block) {
+                w.used = ++mClock;
+                return w;
+            }
+            if (!w.filled || (oldest->filled && w.used < oldest->used)) oldest = &w;
+        }
+        Window& w = *oldest;
+        w.block = block;
+        w.filled = true;
+        w.used = ++mClock;
+        const Coord origin(block.x() * 8, block.y() * 8, block.z() * 8);
+        for (int l = 0; l < 2; ++l) {
+            LeafNeighbourhood<TreeT>& reader = mReaders[size_t(l)];
+            reader.centreOn(origin);
+            // Row by row along z: the row's 8 values in the leaf's own column are contiguous, and
+            // the two beyond come from the leaves below and above it.
+            for (int x = -1; x <= 8; ++x) {
+                const int lx = (x + 8) & 7, dx = x < 0 ? 0 : (x < 8 ? 1 : 2);
+                for (int y = -1; y <= 8; ++y) {
+                    const int ly = (y + 8) & 7, dy = y < 0 ? 0 : (y < 8 ? 1 : 2);
+                    ValueT* row = w.values[size_t(l)].data() + ((x + 1) * kSide + (y + 1)) * kSide;
+                    const int column = lx << 6 | ly << 3;
+                    const Coord at = origin + Coord(x, y, 0);
+                    auto part = [&](int dz, int from, int to, ValueT* outRow) {
+                        const ValueT* values = reader.leafValues(dx * 9 + dy * 3 + dz);
+                        for (int z = from; z <= to; ++z) {
+                            outRow[z - from] = values ? values[column | ((z + 8) & 7)] : reader.value(at + Coord(0, 0, z));
+                        }
+                    };
+                    part(0, -1, -1, row);
+                    part(1, 0, 7, row + 1);
+                    part(2, 8, 8, row + 9);
+                }
+            }
+        }
+        return w;
+    }
+
+    Accessor<TreeT> mPrimary, mSecondary;
+    std::array<LeafNeighbourhood<TreeT>, 2> mReaders; ///< primary, secondary
+    std::array<Window, kWindows> mWindows;
+    std::uint64_t mClock = 0;
+};
 
 /// The gradient at @a world: the samples' gradients (@a sampleGradient, a Sample to its
 /// gradient in index units) interpolated over the Delaunay tetrahedron that holds it.
@@ -195,8 +286,9 @@ Vec3d bccGradientWith(SampleGradient&& sampleGradient, const openvdb::math::Tran
 /// normals are bit for bit those computed without it.
 class SampleGradientCache {
 public:
-    template<typename Reader>
-    const Vec3d& get(Reader& primary, Reader& secondary, const Sample& sample)
+    /// The gradient at @a sample, from @a compute(sample) when it is not kept.
+    template<typename ComputeFn>
+    const Vec3d& get(const Sample& sample, ComputeFn&& compute)
     {
         const Coord& c = sample.ijk;
         const std::uint32_t h = (std::uint32_t(c.x()) * 73856093u) ^ (std::uint32_t(c.y()) * 19349663u) ^
@@ -206,7 +298,7 @@ public:
             slot.used = true;
             slot.lattice = sample.lattice;
             slot.ijk = c;
-            slot.gradient = bccSampleGradientIndex(primary, secondary, sample);
+            slot.gradient = compute(sample);
         }
         return slot.gradient;
     }
@@ -241,11 +333,14 @@ std::vector<Vec3s> bccNormals(const BccGrid<TreeT>& grid, const PolygonMesh& mes
 {
     std::vector<Vec3s> out(mesh.points.size());
     tbb::enumerable_thread_specific<SampleGradientCache> caches;
+    tbb::enumerable_thread_specific<std::unique_ptr<ValueWindows<TreeT>>> windowsOf;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, out.size(), 1024), [&](const tbb::blocked_range<size_t>& r) {
-        Accessor<TreeT> pa(grid.primary().tree()), sa(grid.secondary().tree());
-        LeafNeighbourhood<TreeT> p(pa), s(sa);
+        auto& windows = windowsOf.local(); // (kept from range to range on a thread)
+        if (!windows) windows.reset(new ValueWindows<TreeT>(grid.primary().tree(), grid.secondary().tree()));
         SampleGradientCache& cache = caches.local();
-        auto sampleGradient = [&](const Sample& sample) -> const Vec3d& { return cache.get(p, s, sample); };
+        auto sampleGradient = [&](const Sample& sample) -> const Vec3d& {
+            return cache.get(sample, [&](const Sample& s) { return windows->gradient(s); });
+        };
         for (size_t i = r.begin(); i < r.end(); ++i) {
             out[i] = unitFloat(bccGradientWith(sampleGradient, grid.primary().transform(), toDouble(mesh.points[i])));
         }
