@@ -100,10 +100,7 @@ public:
         return values;
     }
 
-    /// The value at @a c as the tree holds it.
-#if defined(__GNUC__)
-    __attribute__((always_inline))
-#endif
+    /// The value at @a c (within one leaf of the centre's) as the tree holds it.
     ValueT value(const Coord& c)
     {
         const int d = ((c.x() >> 3) - mBlock.x() + 1) * 9 + ((c.y() >> 3) - mBlock.y() + 1) * 3 + ((c.z() >> 3) - mBlock.z() + 1);
