@@ -198,21 +198,24 @@ SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, SnapRecords&& records,
         std::uint32_t point;
         openvdb::Vec3s position;
     };
-    const std::vector<Apart> exact = parallelCollect<Apart>(crossings.size(),
-        [&](size_t p) {
-            const std::uint32_t g = groups.groupOfPoint[p];
-            if (g == kNone || mesh.points[p] != groups.position[g]) return 0;
-            const openvdb::Vec3d sample = xform.indexToWorld(samplePointIndexPosition(warped[warpedOfGroup[g]].sample));
-            return openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z())) == mesh.points[p] ? 1 : 0;
-        },
+    // Whether each group's warped position is its sample's own (a crossing exactly at it), once
+    // a group; then the points there.
+    std::vector<std::uint8_t> atSample(groups.first.size());
+    tbb::parallel_for(size_t(0), groups.first.size(), [&](size_t g) {
+        const openvdb::Vec3d sample = xform.indexToWorld(samplePointIndexPosition(warped[warpedOfGroup[g]].sample));
+        atSample[g] = openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z())) == groups.position[g];
+    });
+    auto isExact = [&](size_t p) {
+        const std::uint32_t g = groups.groupOfPoint[p];
+        return g != kNone && atSample[g] && mesh.points[p] == groups.position[g];
+    };
+    const std::vector<Apart> exact = parallelCollect<Apart>(crossings.size(), [&](size_t p) { return isExact(p) ? 1 : 0; },
         [&](size_t p, Apart* o) {
-            const std::uint32_t g = groups.groupOfPoint[p];
-            if (g == kNone || mesh.points[p] != groups.position[g]) return o;
-            const std::uint64_t key = warped[warpedOfGroup[g]].sample;
-            const openvdb::Vec3d sample = xform.indexToWorld(samplePointIndexPosition(key));
-            if (openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z())) != mesh.points[p]) return o;
+            if (!isExact(p)) return o;
+            const std::uint64_t key = warped[warpedOfGroup[groups.groupOfPoint[p]]].sample;
             const std::uint64_t other = crossings[p].ends[0] == key ? crossings[p].ends[1] : crossings[p].ends[0];
-            *o++ = {std::uint32_t(p), apartFromSample(sample, xform.indexToWorld(samplePointIndexPosition(other)))};
+            *o++ = {std::uint32_t(p), apartFromSample(xform.indexToWorld(samplePointIndexPosition(key)),
+                                          xform.indexToWorld(samplePointIndexPosition(other)))};
             return o;
         });
     records = SnapRecords();
