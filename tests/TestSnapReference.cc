@@ -445,6 +445,23 @@ void compareMeetingTheBox(const Case& c, double alpha, bool closed, double margi
     totals.add(counts, ref);
 }
 
+/// compareMeetingTheBox() on the random waves of seeds 1 and 2 without the envelope, at every α,
+/// under @a boundary; @a closed as there; the totals printed as @a label.
+void compareWavesMeetingTheBox(const char* label, const std::string& name, Boundary boundary, bool closed)
+{
+    Totals totals;
+    size_t keptApart = 0, total = 0;
+    for (unsigned seed : {1u, 2u}) {
+        const Case c{name + ", seed " + std::to_string(seed), randomWaves(seed, 16, false), 0.25, boundary};
+        for (double alpha : kAlphas) {
+            compareMeetingTheBox(c, alpha, closed, 3.0 / 15, totals, keptApart);
+            ++total;
+        }
+    }
+    printTotals(label, totals, total);
+    std::printf("[ SnapReference ] %s: points kept apart in %zu of %zu cases\n", label, keptApart, total);
+}
+
 } // namespace
 
 TEST(SnapReference, MtWhereTheBackgroundClosesTheSurfaceAtTheBoxFaces)
@@ -457,17 +474,7 @@ TEST(SnapReference, MtWhereTheBackgroundClosesTheSurfaceAtTheBoxFaces)
     // background's one value also makes exact ties (a face sample's crossings towards several
     // background samples at the same t). Away from the faces (farther than 3 T) the extractor's
     // mesh is the rule's exactly.
-    Totals totals;
-    size_t keptApart = 0, total = 0;
-    for (unsigned seed : {1u, 2u}) {
-        const Case c{"waves meeting the box, seed " + std::to_string(seed), randomWaves(seed, 16, false), 0.25, Boundary::Active};
-        for (double alpha : kAlphas) {
-            compareMeetingTheBox(c, alpha, true, 3.0 / 15, totals, keptApart);
-            ++total;
-        }
-    }
-    printTotals("closed by the background", totals, total);
-    std::printf("[ SnapReference ] closed by the background: points kept apart in %zu of %zu cases\n", keptApart, total);
+    compareWavesMeetingTheBox("closed by the background", "waves meeting the box", Boundary::Active, true);
 }
 
 TEST(SnapReference, MtOpenSurfaceEndingAtTheBoxFaces)
@@ -475,17 +482,7 @@ TEST(SnapReference, MtOpenSurfaceEndingAtTheBoxFaces)
     // Boundary::AllActive: only the tetrahedra whose samples are all active are meshed, so the
     // surface ends at the box's faces; the weld keeps an open fan there when it was open before
     // the merge.
-    Totals totals;
-    size_t keptApart = 0, total = 0;
-    for (unsigned seed : {1u, 2u}) {
-        const Case c{"open waves, seed " + std::to_string(seed), randomWaves(seed, 16, false), 0.25, Boundary::AllActive};
-        for (double alpha : kAlphas) {
-            compareMeetingTheBox(c, alpha, false, 3.0 / 15, totals, keptApart);
-            ++total;
-        }
-    }
-    printTotals("open surfaces", totals, total);
-    std::printf("[ SnapReference ] open surfaces: points kept apart in %zu of %zu cases\n", keptApart, total);
+    compareWavesMeetingTheBox("open surfaces", "open waves", Boundary::AllActive, false);
 }
 
 TEST(SnapReference, MtSmallBlobsCollapseAndTheirOppositePairsGo)

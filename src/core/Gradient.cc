@@ -103,12 +103,8 @@ public:
     /// The value at @a c (within one leaf of the centre's) as the tree holds it.
     ValueT value(const Coord& c)
     {
-        const int d = ((c.x() >> 3) - mBlock.x() + 1) * 9 + ((c.y() >> 3) - mBlock.y() + 1) * 3 + ((c.z() >> 3) - mBlock.z() + 1);
-        const ValueT*& values = mValues[size_t(d)];
-        if (values == unprobed()) {
-            const auto* leaf = mAcc.probeConstLeaf(c);
-            values = leaf ? leaf->buffer().data() : nullptr; // (data() loads a delayed leaf)
-        }
+        const ValueT* values = leafValues(
+            ((c.x() >> 3) - mBlock.x() + 1) * 9 + ((c.y() >> 3) - mBlock.y() + 1) * 3 + ((c.z() >> 3) - mBlock.z() + 1));
         return values ? values[(c.x() & 7) << 6 | (c.y() & 7) << 3 | (c.z() & 7)] : mAcc.getValue(c);
     }
 
