@@ -53,6 +53,15 @@ constexpr int kRowIds = kBlock * kSlots;       // owned edge ids per (x, y) row:
 constexpr int kOwnedIds = kBlock * kBlock * kRowIds; // 7168
 constexpr int kNearIds = 10 * 10 * 10 * kSlots;      // edges at block coordinates -1 .. 8
 constexpr int kMaxCells = 16;
+constexpr std::uint32_t kNoPoint = SampleGroups::kNone;
+constexpr int kWarpSamples = 2 * 10 * 10 * 10; // both lattices' samples at block coordinates -1 .. 8
+
+/// A sample's warp under snapping's cut-point rule (SampleSnap.h): its nearest violating
+/// crossing and that crossing's position, or none.
+struct SampleWarp {
+    std::uint32_t nearest;
+    openvdb::Vec3s position;
+};
 
 inline int popcount(std::uint32_t v) { return __builtin_popcount(v); }
 inline int lowestBit(std::uint32_t v) { return __builtin_ctz(v); }
@@ -260,7 +269,18 @@ struct Extractor {
         std::uint32_t nearStamp[kNearIds];
         std::uint32_t stamp = 0;
         std::vector<RowId> ids;
-        Scratch() { std::fill(std::begin(nearStamp), std::end(nearStamp), 0u); }
+        // Snapping (warpOf()): which owned edges are this block's points, and the warps of the
+        // samples at block coordinates -1 .. 8 of both lattices, each valid at the stamp.
+        std::uint32_t pointStamp[kOwnedIds];
+        std::uint32_t warpStamp[kWarpSamples];
+        SampleWarp warps[kWarpSamples];
+        Scratch() { clearStamps(); }
+        void clearStamps()
+        {
+            std::fill(std::begin(nearStamp), std::end(nearStamp), 0u);
+            std::fill(std::begin(pointStamp), std::end(pointStamp), 0u);
+            std::fill(std::begin(warpStamp), std::end(warpStamp), 0u);
+        }
     };
 
     /// Below bits and meshed/straddling anchors of one cell along one anchor row.
@@ -290,7 +310,13 @@ struct Extractor {
     /// Points the generate pass put exactly on a sample (SampleWeld.h), per thread.
     tbb::enumerable_thread_specific<std::vector<SamplePoint>> samplePoints;
     bool recordSamplePoints = true;
-    SnapRecords* snapping = nullptr; ///< where the generate pass records for snapping, if it snaps
+    /// Where the generate pass puts each point's warp when it snaps (SampleSnap.h), or null.
+    WarpTargets* warping = nullptr;
+    double snapFraction = 0.0; ///< ExtractionOptions::snap, when warping
+    /// The crossings exactly at their warped sample and where they go if its merge is undone,
+    /// per thread.
+    tbb::enumerable_thread_specific<std::vector<WarpTargets::Apart>> exactAtSample;
+    std::uint32_t usedSlots = 0; ///< the edge slots the cells use (bit slot)
 
     // A region (Region.h, docs/regions.md): only the cells anchored in regionBox are counted
     // and generated. Without one (the whole volume) the passes run their kRegion = false
@@ -351,6 +377,9 @@ struct Extractor {
         const std::vector<FastCell>& c)
         : scan(s), xform(x), iso(isovalue), boundary(b), cells(c), numLattices(s.numLattices)
     {
+        for (const FastCell& cell : cells) {
+            for (const FastEdge& e : cell.edges) usedSlots |= 1u << e.slot;
+        }
     }
 
     Scratch& local()
@@ -727,6 +756,158 @@ struct Extractor {
         return owners.pointBase[o] + std::uint32_t(p - ids);
     }
 
+    /// An edge's two samples: its canonical end (lattice la, block coordinates a) and the other
+    /// (lb, b). (Plain ints: the hot loops keep them in registers.)
+    struct EdgeSamples {
+        int la, ax, ay, az, lb, bx, by, bz;
+    };
+    /// The edge in @a slot from the canonical sample (@a x, @a y, @a z) (Extract.cc's edge slots:
+    /// 0-2 primary axes, 3-5 secondary axes, 6-13 from a primary sample to the secondary ones
+    /// at -0/1 per axis, bit d of slot - 6 per axis).
+    static EdgeSamples edgeSamples(int x, int y, int z, int slot)
+    {
+        EdgeSamples e;
+        e.ax = e.bx = x;
+        e.ay = e.by = y;
+        e.az = e.bz = z;
+        if (slot < 6) {
+            e.la = e.lb = slot < 3 ? 0 : 1;
+            const int axis = slot % 3;
+            (axis == 0 ? e.bx : (axis == 1 ? e.by : e.bz)) += 1;
+        } else {
+            e.la = 0;
+            e.lb = 1;
+            const int d = slot - 6;
+            e.bx -= d & 1;
+            e.by -= (d >> 1) & 1;
+            e.bz -= (d >> 2) & 1;
+        }
+        return e;
+    }
+
+    /// The index-space position of sample (@a l; @a x, @a y, @a z) in block coordinates of the
+    /// block at @a origin, from its absolute coordinates.
+    static Vec3d sampleIndexPosition(const Coord& origin, int l, int x, int y, int z)
+    {
+        const double h = l ? 0.5 : 0.0;
+        return Vec3d(origin.x() + x + h, origin.y() + y + h, origin.z() + z + h);
+    }
+    /// Where along edge @a e of the block at @a origin the crossing at @a tpar lies: interpolated
+    /// in index space from the absolute coordinates, so that it is the same bits whichever block
+    /// works it out.
+    openvdb::Vec3s crossingPosition(const Coord& origin, const EdgeSamples& e, double tpar) const
+    {
+        const Vec3d pa = sampleIndexPosition(origin, e.la, e.ax, e.ay, e.az);
+        const Vec3d pb = sampleIndexPosition(origin, e.lb, e.bx, e.by, e.bz);
+        const Vec3d p = xform.indexToWorld(pa + tpar * (pb - pa));
+        return openvdb::Vec3s(float(p.x()), float(p.y()), float(p.z()));
+    }
+
+    /// The point on the edge in @a slot whose canonical end lies at block coordinates
+    /// (@a x, @a y, @a z) (each in [-2, 9]) of owner @a o, or kNoPoint when the edge has none.
+    std::uint32_t pointOnEdge(Scratch& s, size_t o, int x, int y, int z, int slot) const
+    {
+        if (inBlock(x, y, z)) {
+            const int id = ownedId(x, y, z, slot);
+            return s.pointStamp[id] == s.stamp ? s.ownGlobal[id] : kNoPoint;
+        }
+        const bool near = x >= -1 && x <= kBlock && y >= -1 && y <= kBlock && z >= -1 && z <= kBlock;
+        const int n = near ? nearId(x, y, z, slot) : 0;
+        if (near && s.nearStamp[n] == s.stamp) return s.nearGlobal[n];
+        const int dx = side(x), dy = side(y), dz = side(z);
+        const std::int32_t nb = neighbour(o, direction(dx, dy, dz));
+        std::uint32_t g = kNoPoint;
+        if (nb >= 0) {
+            const int id = ownedId(x - dx * kBlock, y - dy * kBlock, z - dz * kBlock, slot);
+            const int row = id / kRowIds;
+            const std::uint16_t* ro = owners.rows(size_t(nb));
+            const RowId* ids = owners.idsOf(size_t(nb));
+            const RowId key = RowId(id % kRowIds);
+            const RowId* it = std::lower_bound(ids + ro[row], ids + ro[row + 1], key);
+            if (it != ids + ro[row + 1] && *it == key) g = owners.pointBase[size_t(nb)] + std::uint32_t(it - ids);
+        }
+        if (near) {
+            // (corner() reads these too; it asks only for edges that have points.)
+            s.nearStamp[n] = s.stamp;
+            s.nearGlobal[n] = g;
+        }
+        return g;
+    }
+
+    /// Whether sample (@a l; @a x, @a y, @a z) (block coordinates in [-2, 9]) lies below the
+    /// isovalue, from the row masks (buildMasks()).
+    static bool isBelow(const Scratch& s, int l, int x, int y, int z)
+    {
+        return s.rows[l * kRows + (x + 2) * kExt + (y + 2)] >> (z + 2) & 1u;
+    }
+
+    /// The warp of sample (@a l; @a x, @a y, @a z) (block coordinates in [-1, 8]) of owner @a o,
+    /// by the rule of SampleSnap.h applied to the crossings of the cells' edges that end at it,
+    /// as the records of a region's merge give them: an end violated at fraction t (tpar < snap,
+    /// from the canonical end) or 1 - t (tpar > 1 - snap, from the other), the nearest by
+    /// (fraction, point). Every value it reads lies in the block's window (-2 .. 9).
+    const SampleWarp& warpOf(Scratch& s, size_t o, const Coord& origin, int l, int x, int y, int z) const
+    {
+        const int w = ((l * 10 + x + 1) * 10 + y + 1) * 10 + z + 1;
+        return s.warpStamp[w] == s.stamp ? s.warps[w] : findWarp(s, o, origin, l, x, y, z, w);
+    }
+    /// warpOf() when the sample's warp is not known yet: worked out into its place @a w.
+    const SampleWarp& findWarp(Scratch& s, size_t o, const Coord& origin, int l, int x, int y, int z, int w) const
+    {
+        SampleWarp& out = s.warps[w];
+        s.warpStamp[w] = s.stamp;
+        out.nearest = kNoPoint;
+        const float vs = value(s, l, x, y, z);
+        const bool below = isBelow(s, l, x, y, z);
+        double best = 1.0, bestT = 0.0;
+        int bestSlot = 0, bestX = 0, bestY = 0, bestZ = 0;
+        // The edge in @a slot from the canonical sample (la; ax, ay, az) to (lb; bx, by, bz), which
+        // ends at this sample at its canonical end (atA) or at the other.
+        auto consider = [&](int slot, int la, int ax, int ay, int az, int lb, int bx, int by, int bz, bool atA) {
+            if (!(usedSlots >> slot & 1)) return;
+            if ((atA ? isBelow(s, lb, bx, by, bz) : isBelow(s, la, ax, ay, az)) == below) return; // no crossing
+            const float other = atA ? value(s, lb, bx, by, bz) : value(s, la, ax, ay, az);
+            const float va = atA ? vs : other, vb = atA ? other : vs;
+            const double tpar = (iso - double(va)) / (double(vb) - double(va));
+            double fraction;
+            if (atA) {
+                if (!(tpar < snapFraction)) return;
+                fraction = tpar;
+            } else {
+                if (tpar < snapFraction || !(tpar > 1.0 - snapFraction)) return;
+                fraction = 1.0 - tpar;
+            }
+            if (out.nearest != kNoPoint && fraction > best) return;
+            const std::uint32_t q = pointOnEdge(s, o, ax, ay, az, slot);
+            if (q == kNoPoint) return;
+            if (out.nearest == kNoPoint || fraction < best || q < out.nearest) {
+                out.nearest = q;
+                best = fraction;
+                bestT = tpar;
+                bestSlot = slot;
+                bestX = ax;
+                bestY = ay;
+                bestZ = az;
+            }
+        };
+        const int axisSlot = l == 0 ? 0 : 3;
+        consider(axisSlot + 0, l, x, y, z, l, x + 1, y, z, true);
+        consider(axisSlot + 0, l, x - 1, y, z, l, x, y, z, false);
+        consider(axisSlot + 1, l, x, y, z, l, x, y + 1, z, true);
+        consider(axisSlot + 1, l, x, y - 1, z, l, x, y, z, false);
+        consider(axisSlot + 2, l, x, y, z, l, x, y, z + 1, true);
+        consider(axisSlot + 2, l, x, y, z - 1, l, x, y, z, false);
+        for (int d = 0; d < 8; ++d) {
+            const int dx = d & 1, dy = (d >> 1) & 1, dz = (d >> 2) & 1;
+            if (l == 0) consider(6 + d, 0, x, y, z, 1, x - dx, y - dy, z - dz, true);
+            else consider(6 + d, 0, x + dx, y + dy, z + dz, 1, x, y, z, false);
+        }
+        if (out.nearest != kNoPoint) {
+            out.position = crossingPosition(origin, edgeSamples(bestX, bestY, bestZ, bestSlot), bestT);
+        }
+        return out;
+    }
+
     template<int NV, bool kRegion>
     void generate(size_t o, Accessor* acc, PolygonMesh& mesh, size_t triBase)
     {
@@ -734,7 +915,7 @@ struct Extractor {
         resolve(s, o, acc);
         const Coord origin = blockOrigin(ownerKeys[o]);
         if (++s.stamp == 0) {
-            std::fill(std::begin(s.nearStamp), std::end(s.nearStamp), 0u);
+            s.clearStamps();
             s.stamp = 1;
         }
         // Points of the owned edges, interpolated from the canonical end so that they are the
@@ -747,48 +928,63 @@ struct Extractor {
                 const int id = r * kRowIds + ids[size_t(i)];
                 const std::uint32_t g = base + std::uint32_t(i);
                 s.ownGlobal[id] = g;
+                s.pointStamp[id] = s.stamp;
                 const int slot = id % kSlots, t = id / kSlots;
-                const int kx = t >> 6, ky = (t >> 3) & 7, kz = t & 7;
-                int la, lb, bx = kx, by = ky, bz = kz;
-                if (slot < 6) {
-                    la = lb = slot < 3 ? 0 : 1;
-                    const int axis = slot % 3;
-                    (axis == 0 ? bx : (axis == 1 ? by : bz)) += 1;
-                } else {
-                    la = 0;
-                    lb = 1;
-                    const int d = slot - 6;
-                    bx -= d & 1;
-                    by -= (d >> 1) & 1;
-                    bz -= (d >> 2) & 1;
-                }
-                const float va = value(s, la, kx, ky, kz), vb = value(s, lb, bx, by, bz);
+                const EdgeSamples e = edgeSamples(t >> 6, (t >> 3) & 7, t & 7, slot);
+                const float va = value(s, e.la, e.ax, e.ay, e.az), vb = value(s, e.lb, e.bx, e.by, e.bz);
                 const double tpar = (iso - double(va)) / (double(vb) - double(va));
-                const double ha = la ? 0.5 : 0.0, hb = lb ? 0.5 : 0.0;
-                const Vec3d pa(origin.x() + kx + ha, origin.y() + ky + ha, origin.z() + kz + ha);
-                const Vec3d pb(origin.x() + bx + hb, origin.y() + by + hb, origin.z() + bz + hb);
-                const Vec3d p = xform.indexToWorld(pa + tpar * (pb - pa));
-                mesh.points[g] = openvdb::Vec3s(float(p.x()), float(p.y()), float(p.z()));
-                auto keyA = [&] { return samplePointKey(la, origin.x() + kx, origin.y() + ky, origin.z() + kz); };
-                auto keyB = [&] { return samplePointKey(lb, origin.x() + bx, origin.y() + by, origin.z() + bz); };
+                mesh.points[g] = crossingPosition(origin, e, tpar);
+                auto keyA = [&] { return samplePointKey(e.la, origin.x() + e.ax, origin.y() + e.ay, origin.z() + e.az); };
+                auto keyB = [&] { return samplePointKey(e.lb, origin.x() + e.bx, origin.y() + e.by, origin.z() + e.bz); };
                 if (kRegion) {
                     // The key, and what the merge's snapping or weld will need, as the whole
-                    // extraction records it below (Region.h).
-                    regionPointKeys[g] = regionEdgeKey(origin.x() + kx, origin.y() + ky, origin.z() + kz, slot);
+                    // extraction decides or records it below (Region.h).
+                    regionPointKeys[g] = regionEdgeKey(origin.x() + e.ax, origin.y() + e.ay, origin.z() + e.az, slot);
                     if (regionSnap > 0.0) {
                         if (tpar < regionSnap) regionSamples.local().push_back({keyA(), g, tpar});
                         else if (tpar > 1.0 - regionSnap) regionSamples.local().push_back({keyB(), g, 1.0 - tpar});
                     } else if (regionWeld && (tpar == 0.0 || tpar == 1.0)) {
                         regionSamples.local().push_back({tpar == 0.0 ? keyA() : keyB(), g, 0.0});
                     }
-                } else if (snapping) {
-                    // Every crossing's ends and its place between them (SampleSnap.h).
-                    snapping->crossings[g] = {{{keyA(), keyB()}}, tpar};
-                } else if (recordSamplePoints && (tpar == 0.0 || tpar == 1.0)) {
+                } else if (!warping && recordSamplePoints && (tpar == 0.0 || tpar == 1.0)) {
                     // The above end exactly at the isovalue: the point is that sample.
+                    // (Snapping records none: a crossing exactly at a sample violates it.)
                     const bool atA = tpar == 0.0;
-                    samplePoints.local().push_back({atA ? keyA() : keyB(), g,
-                        apartFromSample(xform.indexToWorld(atA ? pa : pb), xform.indexToWorld(atA ? pb : pa))});
+                    const Vec3d pa = xform.indexToWorld(sampleIndexPosition(origin, e.la, e.ax, e.ay, e.az));
+                    const Vec3d pb = xform.indexToWorld(sampleIndexPosition(origin, e.lb, e.bx, e.by, e.bz));
+                    samplePoints.local().push_back({atA ? keyA() : keyB(), g, apartFromSample(atA ? pa : pb, atA ? pb : pa)});
+                }
+            }
+        }
+        bool masks = false;
+        if (!kRegion && warping) {
+            // Each point's warped sample, the nearer of its edge's two ends if both are warped
+            // (SampleSnap.h), once every point of the block has its number.
+            buildMasks(s);
+            masks = true;
+            for (int r = 0; r < 64; ++r) {
+                for (int i = ro[r]; i < ro[r + 1]; ++i) {
+                    const int id = r * kRowIds + ids[size_t(i)];
+                    const std::uint32_t g = base + std::uint32_t(i);
+                    const int slot = id % kSlots, t = id / kSlots;
+                    const EdgeSamples e = edgeSamples(t >> 6, (t >> 3) & 7, t & 7, slot);
+                    const SampleWarp& wa = warpOf(s, o, origin, e.la, e.ax, e.ay, e.az);
+                    const SampleWarp& wb = warpOf(s, o, origin, e.lb, e.bx, e.by, e.bz);
+                    const openvdb::Vec3s here = mesh.points[g];
+                    const SampleWarp* a = wa.nearest != kNoPoint ? &wa : nullptr;
+                    const SampleWarp* b = wb.nearest != kNoPoint ? &wb : nullptr;
+                    if (a && b && (b->position - here).lengthSqr() < (a->position - here).lengthSqr()) a = b;
+                    const SampleWarp* w = a ? a : b;
+                    warping->nearest[g] = w ? w->nearest : SampleGroups::kNone;
+                    if (!w || here != w->position) continue;
+                    // A crossing exactly at its warped sample is kept apart along its edge.
+                    const bool atA = w == &wa;
+                    const Vec3d pa = xform.indexToWorld(sampleIndexPosition(origin, e.la, e.ax, e.ay, e.az));
+                    const Vec3d pb = xform.indexToWorld(sampleIndexPosition(origin, e.lb, e.bx, e.by, e.bz));
+                    const Vec3d& sample = atA ? pa : pb;
+                    if (here == openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z()))) {
+                        exactAtSample.local().push_back({g, apartFromSample(sample, atA ? pb : pa)});
+                    }
                 }
             }
         }
@@ -796,7 +992,7 @@ struct Extractor {
         if (kRegion && owners.triangles[o] == 0) return; // none of its anchors in the box
         RegionRows rr;
         if (kRegion) rr = regionRows(origin);
-        buildMasks(s);
+        if (!masks) buildMasks(s);
         buildPossible(s);
         auto corner = [&](int kx, int ky, int kz, int slot) -> std::uint32_t {
             if (inBlock(kx, ky, kz)) return s.ownGlobal[ownedId(kx, ky, kz, slot)];
@@ -1126,15 +1322,16 @@ ExtractionResult extractImpl(const TreeT& primaryTree, const TreeT* secondaryTre
             ex.regionAnchors = region->triangleAnchors.data();
         }
         progress.check();
-        // Snapping records each point's edge and place on it, then finds the warped samples and
-        // each point's group (SampleSnap.h): checked against the bound at most, before any is
-        // made (the weld checks its own tables).
-        std::unique_ptr<SnapRecords> snapRecords;
+        // Snapping decides each point's warp as the points are made, then welds (SampleSnap.h):
+        // checked against the bound at most, before any is made (the weld checks its own tables).
+        std::unique_ptr<WarpTargets> warps;
         if (options.snap > 0.0 && !region) {
-            checkAllocation(saturatingMul(points, kSnapBytesPerPoint),
+            checkAllocation(saturatingMul(points, kWarpBytesPerPoint),
                 purpose.str() + " (snapping " + std::to_string(points) + " points)");
-            snapRecords.reset(new SnapRecords(size_t(points), SnapRecords::Start::Unwritten));
-            ex.snapping = snapRecords.get();
+            warps.reset(new WarpTargets);
+            resizeForWriting(warps->nearest, size_t(points));
+            ex.warping = warps.get();
+            ex.snapFraction = options.snap;
         }
         ex.generateAll(mesh, triBase);
         if (region) {
@@ -1145,11 +1342,15 @@ ExtractionResult extractImpl(const TreeT& primaryTree, const TreeT* secondaryTre
             std::sort(records.begin(), records.end(), [](const RegionSamplePoint& a, const RegionSamplePoint& b) {
                 return a.point != b.point ? a.point < b.point : a.sample < b.sample;
             });
-        } else if (snapRecords) {
-            // (Snapping records no points at samples of its own: a crossing exactly at a sample
-            // violates it.)
-            recordWeld(snapPointsToSamples(mesh, std::move(*snapRecords), xform, options.snap), st);
-            snapRecords.reset();
+        } else if (warps) {
+            for (auto& local : ex.exactAtSample) {
+                warps->exact.insert(warps->exact.end(), local.begin(), local.end());
+                std::vector<WarpTargets::Apart>().swap(local);
+            }
+            std::sort(warps->exact.begin(), warps->exact.end(),
+                [](const WarpTargets::Apart& a, const WarpTargets::Apart& b) { return a.point < b.point; });
+            recordWeld(weldWarpedPoints(mesh, std::move(*warps)), st);
+            warps.reset();
         } else if (options.weldSamplePoints) {
             std::vector<SamplePoint> atSamples;
             for (const auto& local : ex.samplePoints) atSamples.insert(atSamples.end(), local.begin(), local.end());

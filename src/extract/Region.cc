@@ -373,7 +373,8 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
     std::sort(records.begin(), records.end());
     records.erase(std::unique(records.begin(), records.end()), records.end());
 
-    // The weld and snapping, as extractIsosurface() runs them after its generate pass.
+    // The weld and snapping, to the mesh extractIsosurface() makes (its generate pass decides the
+    // warps from its values; here they come from the regions' records, SampleSnap.h).
     if ((weld || snapping) && !records.empty()) {
         if (!xform)
             OPENVDB_THROW(
@@ -385,11 +386,11 @@ ExtractionResult detail::mergeRegionMeshesKeyed(std::vector<RegionMesh>& parts, 
                                 kSnapBytesPerPoint),
                 "merging region meshes (snapping " + std::to_string(mesh.points.size()) +
                     " points)");
-            SnapRecords snap(mesh.points.size(), SnapRecords::Start::Halfway);
+            SnapRecords snap(mesh.points.size());
             tbb::parallel_for(
                 size_t(0), keys.size(), [&](size_t p) { snap.crossings[p].ends = edgeEnds(keys[p]); });
             // Each violating crossing's place from its edge's first end, as the generate pass
-            // recorded it: the region stored its distance from the end it violates, t or
+            // computed it: the region stored its distance from the end it violates, t or
             // u = 1 - t; for t > 1 - snap > 0.5, u is exact (Sterbenz) and so is 1 - u, whose
             // true value t is representable, so this gives back the same t. Crossings without
             // a record violate nothing (t = 0.5).

@@ -31,10 +31,10 @@ struct ViolatedSample {
     }
 };
 
-/// A warped sample and where it went.
+/// A warped sample and its nearest violating crossing.
 struct Warped {
     std::uint64_t sample;
-    openvdb::Vec3s position;
+    std::uint32_t nearest;
 };
 
 /// The warped samples by key: open addressing over a power-of-two table at most half full, so
@@ -89,15 +89,83 @@ private:
 
 } // namespace
 
-SnapRecords::SnapRecords(size_t points, Start start)
+SnapRecords::SnapRecords(size_t points)
 {
-    static_assert(std::is_trivially_default_constructible<Crossing>::value, "records are made unwritten");
     crossings.allocate(points);
-    if (start == Start::Halfway) {
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, points, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t p = r.begin(); p < r.end(); ++p) crossings[p] = {{{0, 0}}, 0.5};
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, points, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t p = r.begin(); p < r.end(); ++p) crossings[p] = {{{0, 0}}, 0.5};
+    });
+}
+
+SampleWeldStats weldWarpedPoints(PolygonMesh& mesh, WarpTargets&& targets, SampleWeldTrace* trace)
+{
+    if (trace) *trace = SampleWeldTrace();
+
+    constexpr std::uint32_t kNone = SampleGroups::kNone;
+    const size_t np = mesh.points.size();
+    std::vector<std::uint32_t>& nearest = targets.nearest;
+    // Each warped sample's points, counted, and the lowest of them (by its nearest crossing), in
+    // one word: the count above, the lowest point below.
+    std::unique_ptr<std::atomic<std::uint64_t>[]> tally(new std::atomic<std::uint64_t>[np]);
+    adviseHugePages(tally.get(), np * sizeof(std::atomic<std::uint64_t>));
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t p = r.begin(); p < r.end(); ++p) tally[p].store(kNone, std::memory_order_relaxed);
+    });
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t p = r.begin(); p < r.end(); ++p) {
+            const std::uint32_t q = nearest[p];
+            if (q == kNone) continue;
+            std::uint64_t t = tally[q].load(std::memory_order_relaxed);
+            for (;;) {
+                const std::uint64_t low = std::min<std::uint64_t>(t & kNone, p);
+                if (tally[q].compare_exchange_weak(t, ((t >> 32) + 1) << 32 | low, std::memory_order_relaxed)) break;
+            }
+        }
+    });
+    auto countOf = [&](std::uint32_t q) { return std::uint32_t(tally[q].load(std::memory_order_relaxed) >> 32); };
+    // The samples with several points are the weld's groups, in the order of their nearest
+    // crossings; each group's number then replaces its lowest point in the tally.
+    auto several = [&](std::uint32_t q) { return countOf(q) > 1; };
+    SampleGroups groups;
+    {
+        const std::vector<std::uint32_t> samples = parallelPack(np, several);
+        groups.first.resize(samples.size());
+        groups.size.resize(samples.size());
+        groups.position.resize(samples.size());
+        tbb::parallel_for(size_t(0), samples.size(), [&](size_t g) {
+            const std::uint32_t q = samples[g];
+            const std::uint64_t t = tally[q].load(std::memory_order_relaxed);
+            groups.first[g] = std::uint32_t(t & kNone);
+            groups.size[g] = std::uint32_t(t >> 32);
+            groups.position[g] = mesh.points[q];
+            tally[q].store((t >> 32) << 32 | g, std::memory_order_relaxed);
         });
     }
+    // Each point's group; a lone point is its sample's nearest crossing, already there. (A point
+    // names itself when it is a nearest crossing, so no point read here is moved.)
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t p = r.begin(); p < r.end(); ++p) {
+            const std::uint32_t q = nearest[p];
+            if (q == kNone) continue;
+            const std::uint64_t t = tally[q].load(std::memory_order_relaxed);
+            if ((t >> 32) > 1) {
+                nearest[p] = std::uint32_t(t & kNone);
+            } else {
+                if (q != p) mesh.points[p] = mesh.points[q];
+                nearest[p] = kNone;
+            }
+        }
+    });
+    tally.reset();
+    groups.groupOfPoint = std::move(nearest);
+    const std::vector<WarpTargets::Apart>& exact = targets.exact;
+    return weldSampleGroups(mesh, groups,
+        [&](std::uint32_t, std::uint32_t, std::uint32_t p) {
+            const auto it = std::lower_bound(exact.begin(), exact.end(), p,
+                [](const WarpTargets::Apart& a, std::uint32_t q) { return a.point < q; });
+            return it != exact.end() && it->point == p ? it->position : mesh.points[p];
+        },
+        trace);
 }
 
 SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, SnapRecords&& records,
@@ -116,117 +184,59 @@ SampleWeldStats snapPointsToSamples(PolygonMesh& mesh, SnapRecords&& records,
             return o;
         });
     if (violated.empty()) return SampleWeldStats();
-    // The warped samples, each with its nearest violating crossing's position (ties: the lower
-    // point index, so that the result does not depend on the threads).
+    // The warped samples, each with its nearest violating crossing (ties: the lower point index,
+    // so that the result does not depend on the threads).
     tbb::parallel_sort(violated.begin(), violated.end());
     auto firstOfSample = [&](size_t i) { return i == 0 || violated[i].sample != violated[i - 1].sample; };
     std::vector<Warped> warped = parallelCollect<Warped>(violated.size(), [&](size_t i) { return firstOfSample(i) ? 1 : 0; },
         [&](size_t i, Warped* o) {
-            if (firstOfSample(i)) *o++ = {violated[i].sample, mesh.points[violated[i].point]};
+            if (firstOfSample(i)) *o++ = {violated[i].sample, violated[i].point};
             return o;
         });
     std::vector<ViolatedSample>().swap(violated); // (= {} would keep the capacity)
     std::unique_ptr<const WarpedTable> table(new WarpedTable(warped));
 
     // Every crossing on an edge that ends at a warped sample moves there (the nearer, if both ends
-    // are warped): each warped sample's points, counted, and the lowest of them.
-    constexpr std::uint32_t kNone = SampleGroups::kNone;
-    const size_t nw = warped.size();
-    std::vector<std::uint32_t> to;
-    resizeForWriting(to, crossings.size());
-    std::unique_ptr<std::atomic<std::uint32_t>[]> count(new std::atomic<std::uint32_t>[nw]), lowest(new std::atomic<std::uint32_t>[nw]);
-    tbb::parallel_for(size_t(0), nw, [&](size_t w) {
-        count[w].store(0, std::memory_order_relaxed);
-        lowest[w].store(kNone, std::memory_order_relaxed);
-    });
+    // are warped); a crossing exactly at its warped sample is kept apart along its edge.
+    WarpTargets targets;
+    resizeForWriting(targets.nearest, crossings.size());
+    auto atSample = [&](std::uint64_t key) {
+        const openvdb::Vec3d sample = xform.indexToWorld(samplePointIndexPosition(key));
+        return openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z()));
+    };
+    auto target = [&](size_t p) -> const Warped* {
+        const Warped* a = table->find(crossings[p].ends[0]);
+        const Warped* b = table->find(crossings[p].ends[1]);
+        const openvdb::Vec3s here = mesh.points[p];
+        if (a && b && (mesh.points[b->nearest] - here).lengthSqr() < (mesh.points[a->nearest] - here).lengthSqr()) a = b;
+        return a ? a : b;
+    };
     tbb::parallel_for(tbb::blocked_range<size_t>(0, crossings.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t p = r.begin(); p < r.end(); ++p) {
-            const Warped* a = table->find(crossings[p].ends[0]);
-            const Warped* b = table->find(crossings[p].ends[1]);
-            const openvdb::Vec3s here = mesh.points[p];
-            if (a && b && (b->position - here).lengthSqr() < (a->position - here).lengthSqr()) a = b;
-            const Warped* w = a ? a : b;
-            if (!w) {
-                to[p] = kNone;
-                continue;
-            }
-            const std::uint32_t i = std::uint32_t(w - warped.data());
-            to[p] = i;
-            count[i].fetch_add(1, std::memory_order_relaxed);
-            std::uint32_t low = lowest[i].load(std::memory_order_relaxed);
-            while (std::uint32_t(p) < low && !lowest[i].compare_exchange_weak(low, std::uint32_t(p), std::memory_order_relaxed)) {
-            }
+            const Warped* w = target(p);
+            targets.nearest[p] = w ? w->nearest : SampleGroups::kNone;
         }
     });
-    // The samples with several points are the weld's groups, in the samples' order; a lone point
-    // moves to its sample now.
-    SampleGroups groups;
-    std::vector<std::uint32_t> groupOfWarped = hugeVector<std::uint32_t>(nw, kNone);
-    const std::vector<std::uint32_t> warpedOfGroup =
-        parallelPack(nw, [&](size_t w) { return count[w].load(std::memory_order_relaxed) > 1; });
-    {
-        const std::vector<std::uint32_t>& several = warpedOfGroup;
-        groups.first.resize(several.size());
-        groups.size.resize(several.size());
-        groups.position.resize(several.size());
-        tbb::parallel_for(size_t(0), several.size(), [&](size_t g) {
-            const std::uint32_t w = several[g];
-            groupOfWarped[w] = std::uint32_t(g);
-            groups.first[g] = lowest[w].load(std::memory_order_relaxed);
-            groups.size[g] = count[w].load(std::memory_order_relaxed);
-            groups.position[g] = warped[w].position;
-        });
-    }
-    count.reset();
-    lowest.reset();
-    resizeForWriting(groups.groupOfPoint, crossings.size());
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, crossings.size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t p = r.begin(); p < r.end(); ++p) {
-            const std::uint32_t w = to[p];
-            const std::uint32_t g = w == kNone ? kNone : groupOfWarped[w];
-            groups.groupOfPoint[p] = g;
-            if (w != kNone && g == kNone) mesh.points[p] = warped[w].position;
-        }
-    });
-    std::vector<std::uint32_t>().swap(to);
-    std::vector<std::uint32_t>().swap(groupOfWarped);
-    table.reset();
-    // A point of an undone merge stays at its own crossing, unless that is exactly its warped
-    // sample's position and the sample itself: then a little way along its edge, as the weld does
-    // for such points. Those are found now, so that the records go before the weld.
-    struct Apart {
-        std::uint32_t point;
-        openvdb::Vec3s position;
+    // (The sample is found again only for a point at its nearest crossing's position.)
+    auto exactAt = [&](size_t p) -> const Warped* {
+        const std::uint32_t q = targets.nearest[p];
+        if (q == SampleGroups::kNone || mesh.points[p] != mesh.points[q]) return nullptr;
+        const Warped* w = target(p);
+        return mesh.points[p] == atSample(w->sample) ? w : nullptr;
     };
-    // Whether each group's warped position is its sample's own (a crossing exactly at it), once
-    // a group; then the points there.
-    std::vector<std::uint8_t> atSample(groups.first.size());
-    tbb::parallel_for(size_t(0), groups.first.size(), [&](size_t g) {
-        const openvdb::Vec3d sample = xform.indexToWorld(samplePointIndexPosition(warped[warpedOfGroup[g]].sample));
-        atSample[g] = openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z())) == groups.position[g];
-    });
-    auto isExact = [&](size_t p) {
-        const std::uint32_t g = groups.groupOfPoint[p];
-        return g != kNone && atSample[g] && mesh.points[p] == groups.position[g];
-    };
-    const std::vector<Apart> exact = parallelCollect<Apart>(crossings.size(), [&](size_t p) { return isExact(p) ? 1 : 0; },
-        [&](size_t p, Apart* o) {
-            if (!isExact(p)) return o;
-            const std::uint64_t key = warped[warpedOfGroup[groups.groupOfPoint[p]]].sample;
-            const std::uint64_t other = crossings[p].ends[0] == key ? crossings[p].ends[1] : crossings[p].ends[0];
-            *o++ = {std::uint32_t(p), apartFromSample(xform.indexToWorld(samplePointIndexPosition(key)),
+    targets.exact = parallelCollect<WarpTargets::Apart>(crossings.size(), [&](size_t p) { return exactAt(p) ? 1 : 0; },
+        [&](size_t p, WarpTargets::Apart* o) {
+            const Warped* w = exactAt(p);
+            if (!w) return o;
+            const std::uint64_t other = crossings[p].ends[0] == w->sample ? crossings[p].ends[1] : crossings[p].ends[0];
+            *o++ = {std::uint32_t(p), apartFromSample(xform.indexToWorld(samplePointIndexPosition(w->sample)),
                                           xform.indexToWorld(samplePointIndexPosition(other)))};
             return o;
         });
-    records = SnapRecords();
+    table.reset();
     std::vector<Warped>().swap(warped);
-    return weldSampleGroups(mesh, groups,
-        [&](std::uint32_t, std::uint32_t, std::uint32_t p) {
-            const auto it = std::lower_bound(exact.begin(), exact.end(), p,
-                [](const Apart& a, std::uint32_t q) { return a.point < q; });
-            return it != exact.end() && it->point == p ? it->position : mesh.points[p];
-        },
-        trace);
+    records = SnapRecords();
+    return weldWarpedPoints(mesh, std::move(targets), trace);
 }
 
 } // namespace detail

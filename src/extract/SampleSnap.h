@@ -8,6 +8,10 @@
 // sit on the sample. An edge whose ends are both warped gives its crossing to the nearer one.
 // The sample weld (SampleWeld.h) then merges each warped sample's points into one and removes
 // the triangles that collapse, and puts back where they were the points of any merge it undoes.
+// The whole volume's extraction applies the rule in its generate pass (Extract.cc: each block
+// decides the warps of the samples its points end at, from its window of values); the merge of
+// region meshes applies it to records of the crossings (snapPointsToSamples()). Both hand the
+// weld the same WarpTargets, so a merge gives the whole extraction's mesh bit for bit.
 #pragma once
 
 #include "HugePages.h"
@@ -24,37 +28,64 @@
 namespace bccvdb {
 namespace detail {
 
-/// What the extractor's generate pass records when it snaps: for each point, its edge's two ends
-/// and where along the edge it lies. (Every point of the extractor's is a crossing, MMH's spine
-/// points included, so the generate pass writes every record and the records start unwritten;
-/// the merge of region meshes, Region.cc, starts them halfway, where a crossing violates
-/// nothing, then writes the ends of all and the place of those that violate.)
+/// What the merge of region meshes (Region.cc) records to snap: for each point, its edge's two
+/// ends and where along the edge it lies. (The whole volume's extraction decides the warps as it
+/// makes the points instead, WarpTargets; both follow the rule above to the same bits.)
 struct SnapRecords {
     struct Crossing {
         std::array<std::uint64_t, 2> ends; ///< the samplePointKey of its edge's two ends
         double t;                          ///< its place from ends[0] (0) to ends[1] (1)
     };
     Buffer<Crossing> crossings; ///< by point index (on huge pages)
-    enum class Start { Unwritten, Halfway };
-    /// Room for @a points records: unwritten (each thread first touches what it writes), or each
-    /// at t = 0.5 between ends 0 and 0.
-    SnapRecords(size_t points, Start start);
+    /// Room for @a points records, each at t = 0.5 between ends 0 and 0, where a crossing
+    /// violates nothing; the merge then writes the ends of all and the place of those that
+    /// violate.
+    explicit SnapRecords(size_t points);
     SnapRecords() = default; ///< none
 };
 
-/// What snapping allocates per point at most, to check against the bound before it starts (the
-/// weld checks its own tables). The worst case is every point violating a sample of its own:
-/// beside the record (24 bytes), first the violations and the warped samples (24 + 24), then
-/// the warped samples' table (up to 16), each point's warped sample (4), each sample's count and
-/// lowest point (8), group (4 + 4) and, per group of at least two points, its lowest point, size
-/// and position (10 a point), then each point's group (4) and the kept-apart places of the
-/// crossings exactly at their sample (16): at most 80 bytes beside the record at any time.
-constexpr size_t kSnapBytesPerPoint = sizeof(SnapRecords::Crossing) + 80;
+/// Where snapping sends each point, as the whole volume's generate pass decides it (Extract.cc)
+/// or as snapPointsToSamples() works it out from records; weldWarpedPoints() takes it from there.
+/// A warped sample is named by its nearest violating crossing, which is a point of its own
+/// (and that point's entry names itself: no other sample's warped position is nearer to it).
+struct WarpTargets {
+    /// A crossing exactly at its warped sample, and where it goes if that sample's merge is
+    /// undone (apartFromSample(), along its edge).
+    struct Apart {
+        std::uint32_t point;
+        openvdb::Vec3s position;
+    };
+    /// By point: the nearest violating crossing of the warped sample it moves to (the nearer of
+    /// its edge's two ends, if both are warped), or SampleGroups::kNone.
+    std::vector<std::uint32_t> nearest;
+    std::vector<Apart> exact; ///< ascending points (possibly also lone points, never asked for)
+};
+
+/// What weldWarpedPoints() allocates per point at most, beside the targets' 4 bytes and the
+/// weld's own (checked by the weld): each warped sample's count and lowest point (8), and per
+/// group of at least two points its lowest point, size and position (20, so 10 a point).
+constexpr size_t kWarpGroupBytesPerPoint = 18;
+/// What the generate pass's snapping allocates per point at most: the targets (4) and, in the
+/// worst case of every crossing exactly at its sample, an Apart each (16), then the groups.
+constexpr size_t kWarpBytesPerPoint = sizeof(std::uint32_t) + sizeof(WarpTargets::Apart) + kWarpGroupBytesPerPoint;
+/// What snapping from records allocates per point at most, to check against the bound before
+/// it starts (the weld checks its own tables). The worst case is every point violating a sample
+/// of its own: beside the record (24 bytes), first the violations and the warped samples
+/// (24 + 16), then the warped samples' table (up to 16), the targets (4) and the kept-apart
+/// places (16), then the groups (kWarpGroupBytesPerPoint, the records freed).
+constexpr size_t kSnapBytesPerPoint = sizeof(SnapRecords::Crossing) + 24 + 16 + 16 + 4 + 16;
+
+/// @brief Weld each warped sample's points into one (weldSampleGroups()): the samples with
+/// several points are the groups, in the order of their nearest crossings; a lone point is
+/// already its sample's nearest crossing. A point whose merge the weld undoes goes back to where
+/// it was, or, for a crossing exactly at the sample, to its WarpTargets::exact place.
+/// @param targets  consumed
+/// @param trace    when given, gets what the weld kept (SampleWeldTrace)
+SampleWeldStats weldWarpedPoints(PolygonMesh& mesh, WarpTargets&& targets, SampleWeldTrace* trace = nullptr);
 
 /// @brief Move every point whose edge ends at a violated sample to that sample's warped position
 /// (its nearest violating crossing), then weld each warped sample's points into one
-/// (weldSampleGroups()). A point whose merge the weld undoes goes back to where it was, or, for a
-/// crossing exactly at the sample, a 1/1024 of its edge off it.
+/// (weldWarpedPoints()), from the records of a merge of region meshes (Region.cc).
 /// @param xform  the volume's transform (for the samples' positions)
 /// @param snap   ExtractionOptions::snap
 /// @param records  consumed (freed before the weld)

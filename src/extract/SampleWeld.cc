@@ -35,14 +35,54 @@ enum class FanShape {
     Other  ///< anything else: several fans, or an edge used twice the same way
 };
 
-/// The shape of the fan whose far edges are [@a first, @a last) (sorted here, in place): a
-/// single cycle, each neighbour once as a start and once as an end (then every edge at the point
-/// has two triangles, traversed once each way), or a single chain (the same, but for the two
-/// ends of the chain, which are boundary edges).
+/// Fans up to this size are judged by smallFanShape().
+constexpr size_t kSmallFan = 16;
+
+/// fanShape() for a fan of @a n <= kSmallFan far edges, by comparing every pair rather than
+/// sorting (a dozen triangles is the usual fan; the same verdicts, the order left as it is): the
+/// far edges make one cycle or chain exactly when no neighbour starts or ends two of them, at
+/// most one starts none, and the walk from it (or from any, if none) takes every edge.
+FanShape smallFanShape(const FarEdge* e, size_t n)
+{
+    for (size_t i = 1; i < n; ++i) {
+        for (size_t j = 0; j < i; ++j) {
+            if (e[i].first == e[j].first || e[i].second == e[j].second) return FanShape::Other;
+        }
+    }
+    std::uint32_t begin = e[0].first;
+    size_t ends = 0;
+    for (size_t i = 0; i < n; ++i) {
+        bool ended = false;
+        for (size_t j = 0; j < n && !ended; ++j) ended = e[j].second == e[i].first;
+        if (!ended) {
+            begin = e[i].first;
+            ++ends;
+        }
+    }
+    if (ends > 1) return FanShape::Other;
+    size_t steps = 0;
+    std::uint32_t a = begin;
+    do {
+        size_t j = 0;
+        while (j < n && e[j].first != a) ++j;
+        if (j == n) break;
+        a = e[j].second;
+        ++steps;
+    } while (a != begin && steps <= n);
+    if (steps != n) return FanShape::Other;
+    if (ends == 0) return a == begin && n >= 3 ? FanShape::Cycle : FanShape::Other;
+    return FanShape::Chain;
+}
+
+/// The shape of the fan whose far edges are [@a first, @a last): a single cycle, each neighbour
+/// once as a start and once as an end (then every edge at the point has two triangles, traversed
+/// once each way), or a single chain (the same, but for the two ends of the chain, which are
+/// boundary edges). (Fans longer than kSmallFan are sorted in place to be judged.)
 FanShape fanShape(FarEdge* first, FarEdge* last)
 {
     const size_t n = size_t(last - first);
     if (n == 0) return FanShape::Other;
+    if (n <= kSmallFan) return smallFanShape(first, n);
     std::sort(first, last);
     for (const FarEdge* e = first + 1; e != last; ++e) {
         if (e->first == (e - 1)->first) return FanShape::Other; // a neighbour starts two far edges
@@ -240,18 +280,27 @@ SampleWeldStats weldSampleGroups(
     const size_t np = mesh.points.size(), nt = mesh.triangles.size();
     const std::vector<std::uint32_t>& groupOfPoint = groups.groupOfPoint;
     // The weld's tables are checked against the bound as their sizes become known: first those
-    // per point (its place among the fans' centres, whether it lay on the surface's boundary,
-    // whether it is used, its new index, the trace's kept list) and per triangle (whether it
-    // stays, the trace's kept list); the fans' triangles are checked when they are counted.
+    // per point (its target, its place among the fans' centres, whether it lay on the surface's
+    // boundary, whether it is used, its new index, the trace's kept list) and per triangle
+    // (whether it stays, the trace's kept list); the fans' triangles are checked when they are
+    // counted.
     const std::string what = "welding the points that lie on samples (" + std::to_string(np) + " points)";
-    checkAllocation(saturatingAdd(saturatingMul(np, 3 * sizeof(std::uint32_t) + 2),
+    checkAllocation(saturatingAdd(saturatingMul(np, 4 * sizeof(std::uint32_t) + 2),
                         saturatingMul(nt, 1 + sizeof(std::uint32_t))),
         what);
     std::vector<std::uint8_t> active(ng, 1);
-    auto target = [&](std::uint32_t p) {
-        const std::uint32_t g = groupOfPoint[p];
-        return g != kNone && active[g] ? groups.first[g] : p;
+    // Each point's target, the point its group's merge makes it (itself when it has none or the
+    // merge is undone): worked out once a round, in point order, so that the passes over the
+    // triangles read one array near their corners rather than the groups' tables.
+    Buffer<std::uint32_t> targets;
+    targets.allocate(np);
+    auto retarget = [&] {
+        forEachIndex(np, [&](size_t p) {
+            const std::uint32_t g = groupOfPoint[p];
+            targets[p] = g != kNone && active[g] ? groups.first[g] : std::uint32_t(p);
+        });
     };
+    auto target = [&](std::uint32_t p) { return targets[p]; };
     auto grouped = [&](const openvdb::Vec3I& tri) {
         return groupOfPoint[tri[0]] != kNone || groupOfPoint[tri[1]] != kNone || groupOfPoint[tri[2]] != kNone;
     };
@@ -274,16 +323,6 @@ SampleWeldStats weldSampleGroups(
             if (keep[t]) fn(mergedTriangle(mesh.triangles[t]), std::uint32_t(t));
         });
     };
-    // The corners of the triangles a merge can change, as merged: the points whose fans a merge
-    // can change.
-    auto mergedCorners = [&](auto&& mark) {
-        forEachIndex(nt, [&](size_t t) {
-            const openvdb::Vec3I& tri = mesh.triangles[t];
-            if (!grouped(tri)) return;
-            for (int k = 0; k < 3; ++k) mark(target(tri[k]));
-        });
-    };
-
     // Where the extractor's surface has a boundary (it meets the edge of the data), a point on it
     // has an open fan, and a merge there may keep one. Whether a point lay on the boundary before
     // any merge (its fan as made was open), and whether a group holds such a point, is asked only
@@ -305,18 +344,24 @@ SampleWeldStats weldSampleGroups(
     // decides from the groups as they were at its start, so the result does not depend on the
     // order in which the fans are checked.
     tbb::enumerable_thread_specific<std::vector<std::uint32_t>> undone, pairs;
+
     for (;;) {
-        // Corners to their targets; a repeated corner collapses the triangle.
-        forEachIndex(nt, [&](size_t t) {
-            const openvdb::Vec3I& made = mesh.triangles[t];
-            if (!grouped(made)) {
-                keep[t] = 1;
-                return;
-            }
-            const openvdb::Vec3I tri = mergedTriangle(made);
-            keep[t] = !(tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]);
-        });
-        fans.gather(mergedCorners, asMerged);
+        retarget();
+        // Corners to their targets; a repeated corner collapses the triangle. The corners of the
+        // triangles a merge can change, as merged, are the points whose fans a merge can change,
+        // the centres of the fans gathered.
+        fans.gather([&](auto&& mark) {
+            forEachIndex(nt, [&](size_t t) {
+                const openvdb::Vec3I& made = mesh.triangles[t];
+                if (!grouped(made)) {
+                    keep[t] = 1;
+                    return;
+                }
+                const openvdb::Vec3I tri = mergedTriangle(made);
+                keep[t] = !(tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]);
+                for (int k = 0; k < 3; ++k) mark(tri[k]);
+            });
+        }, asMerged);
         const size_t nc = fans.centres.size();
         shapes.resize(nc);
         auto judge = [&](size_t i, std::vector<FarEdge>& far) {
