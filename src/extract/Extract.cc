@@ -908,7 +908,8 @@ struct Extractor {
         return out;
     }
 
-    template<int NV, bool kRegion>
+    /// (kWarp: the whole volume, snapping, warping set.)
+    template<int NV, bool kRegion, bool kWarp>
     void generate(size_t o, Accessor* acc, PolygonMesh& mesh, size_t triBase)
     {
         Scratch& s = local();
@@ -919,21 +920,34 @@ struct Extractor {
             s.stamp = 1;
         }
         // Points of the owned edges, interpolated from the canonical end so that they are the
-        // same bits whichever cell asked for them.
+        // same bits whichever cell asked for them (when snapping, their numbers first: warpOf()
+        // looks up the block's points as it makes them).
         const RowId* ids = owners.idsOf(o);
         const std::uint16_t* ro = owners.rows(o);
         const std::uint32_t base = owners.pointBase[o];
+        static_assert(!(kRegion && kWarp), "a region's merge snaps from records");
+        constexpr bool warp = kWarp;
+        if (warp) {
+            for (int r = 0; r < 64; ++r) {
+                for (int i = ro[r]; i < ro[r + 1]; ++i) {
+                    const int id = r * kRowIds + ids[size_t(i)];
+                    s.ownGlobal[id] = base + std::uint32_t(i);
+                    s.pointStamp[id] = s.stamp;
+                }
+            }
+            buildMasks(s); // (warpOf() reads the below bits)
+        }
         for (int r = 0; r < 64; ++r) {
             for (int i = ro[r]; i < ro[r + 1]; ++i) {
                 const int id = r * kRowIds + ids[size_t(i)];
                 const std::uint32_t g = base + std::uint32_t(i);
-                s.ownGlobal[id] = g;
-                s.pointStamp[id] = s.stamp;
+                if (!warp) s.ownGlobal[id] = g;
                 const int slot = id % kSlots, t = id / kSlots;
                 const EdgeSamples e = edgeSamples(t >> 6, (t >> 3) & 7, t & 7, slot);
                 const float va = value(s, e.la, e.ax, e.ay, e.az), vb = value(s, e.lb, e.bx, e.by, e.bz);
                 const double tpar = (iso - double(va)) / (double(vb) - double(va));
-                mesh.points[g] = crossingPosition(origin, e, tpar);
+                const openvdb::Vec3s here = crossingPosition(origin, e, tpar);
+                mesh.points[g] = here;
                 auto keyA = [&] { return samplePointKey(e.la, origin.x() + e.ax, origin.y() + e.ay, origin.z() + e.az); };
                 auto keyB = [&] { return samplePointKey(e.lb, origin.x() + e.bx, origin.y() + e.by, origin.z() + e.bz); };
                 if (kRegion) {
@@ -946,31 +960,11 @@ struct Extractor {
                     } else if (regionWeld && (tpar == 0.0 || tpar == 1.0)) {
                         regionSamples.local().push_back({tpar == 0.0 ? keyA() : keyB(), g, 0.0});
                     }
-                } else if (!warping && recordSamplePoints && (tpar == 0.0 || tpar == 1.0)) {
-                    // The above end exactly at the isovalue: the point is that sample.
-                    // (Snapping records none: a crossing exactly at a sample violates it.)
-                    const bool atA = tpar == 0.0;
-                    const Vec3d pa = xform.indexToWorld(sampleIndexPosition(origin, e.la, e.ax, e.ay, e.az));
-                    const Vec3d pb = xform.indexToWorld(sampleIndexPosition(origin, e.lb, e.bx, e.by, e.bz));
-                    samplePoints.local().push_back({atA ? keyA() : keyB(), g, apartFromSample(atA ? pa : pb, atA ? pb : pa)});
-                }
-            }
-        }
-        bool masks = false;
-        if (!kRegion && warping) {
-            // Each point's warped sample, the nearer of its edge's two ends if both are warped
-            // (SampleSnap.h), once every point of the block has its number.
-            buildMasks(s);
-            masks = true;
-            for (int r = 0; r < 64; ++r) {
-                for (int i = ro[r]; i < ro[r + 1]; ++i) {
-                    const int id = r * kRowIds + ids[size_t(i)];
-                    const std::uint32_t g = base + std::uint32_t(i);
-                    const int slot = id % kSlots, t = id / kSlots;
-                    const EdgeSamples e = edgeSamples(t >> 6, (t >> 3) & 7, t & 7, slot);
+                } else if (warp) {
+                    // The point's warped sample, the nearer of its edge's two ends if both are
+                    // warped (SampleSnap.h).
                     const SampleWarp& wa = warpOf(s, o, origin, e.la, e.ax, e.ay, e.az);
                     const SampleWarp& wb = warpOf(s, o, origin, e.lb, e.bx, e.by, e.bz);
-                    const openvdb::Vec3s here = mesh.points[g];
                     const SampleWarp* a = wa.nearest != kNoPoint ? &wa : nullptr;
                     const SampleWarp* b = wb.nearest != kNoPoint ? &wb : nullptr;
                     if (a && b && (b->position - here).lengthSqr() < (a->position - here).lengthSqr()) a = b;
@@ -985,6 +979,13 @@ struct Extractor {
                     if (here == openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z()))) {
                         exactAtSample.local().push_back({g, apartFromSample(sample, atA ? pb : pa)});
                     }
+                } else if (recordSamplePoints && (tpar == 0.0 || tpar == 1.0)) {
+                    // The above end exactly at the isovalue: the point is that sample.
+                    // (Snapping records none: a crossing exactly at a sample violates it.)
+                    const bool atA = tpar == 0.0;
+                    const Vec3d pa = xform.indexToWorld(sampleIndexPosition(origin, e.la, e.ax, e.ay, e.az));
+                    const Vec3d pb = xform.indexToWorld(sampleIndexPosition(origin, e.lb, e.bx, e.by, e.bz));
+                    samplePoints.local().push_back({atA ? keyA() : keyB(), g, apartFromSample(atA ? pa : pb, atA ? pb : pa)});
                 }
             }
         }
@@ -992,7 +993,7 @@ struct Extractor {
         if (kRegion && owners.triangles[o] == 0) return; // none of its anchors in the box
         RegionRows rr;
         if (kRegion) rr = regionRows(origin);
-        if (!masks) buildMasks(s);
+        if (!warp) buildMasks(s);
         buildPossible(s);
         auto corner = [&](int kx, int ky, int kz, int slot) -> std::uint32_t {
             if (inBlock(kx, ky, kz)) return s.ownGlobal[ownedId(kx, ky, kz, slot)];
@@ -1118,16 +1119,17 @@ struct Extractor {
     {
         ++*passes;
         progress->beginStage(0.55, 1.0, ownerKeys.size());
-        auto run = [&](auto nvTag, auto regionTag) {
+        auto run = [&](auto nvTag, auto regionTag, auto warpTag) {
             constexpr int NV = decltype(nvTag)::value;
-            constexpr bool kRegion = decltype(regionTag)::value;
+            constexpr bool kRegion = decltype(regionTag)::value, kWarp = decltype(warpTag)::value;
             forEachOwner([&](size_t o, Accessor* acc) {
-                if (ownerVisited[o] || owners.rows(o)[64] > 0) generate<NV, kRegion>(o, acc, mesh, triBase[o]);
+                if (ownerVisited[o] || owners.rows(o)[64] > 0) generate<NV, kRegion, kWarp>(o, acc, mesh, triBase[o]);
             });
         };
         withCellSize([&](auto nvTag) {
-            if (hasRegion) run(nvTag, std::true_type());
-            else run(nvTag, std::false_type());
+            if (hasRegion) run(nvTag, std::true_type(), std::false_type());
+            else if (warping) run(nvTag, std::false_type(), std::true_type());
+            else run(nvTag, std::false_type(), std::false_type());
         });
     }
 
@@ -1343,6 +1345,9 @@ ExtractionResult extractImpl(const TreeT& primaryTree, const TreeT* secondaryTre
                 return a.point != b.point ? a.point < b.point : a.sample < b.sample;
             });
         } else if (warps) {
+            size_t exact = 0;
+            for (const auto& local : ex.exactAtSample) exact += local.size();
+            warps->exact.reserve(exact);
             for (auto& local : ex.exactAtSample) {
                 warps->exact.insert(warps->exact.end(), local.begin(), local.end());
                 std::vector<WarpTargets::Apart>().swap(local);

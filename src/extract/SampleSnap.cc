@@ -4,6 +4,7 @@
 #include "HugePages.h"
 #include "ParallelCollect.h"
 
+#include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_sort.h>
 
@@ -12,6 +13,7 @@
 #include <memory>
 #include <limits>
 #include <type_traits>
+#include <utility>
 
 namespace bccvdb {
 namespace detail {
@@ -141,8 +143,10 @@ SampleWeldStats weldWarpedPoints(PolygonMesh& mesh, WarpTargets&& targets, Sampl
             tally[q].store((t >> 32) << 32 | g, std::memory_order_relaxed);
         });
     }
-    // Each point's group; a lone point is its sample's nearest crossing, already there. (A point
-    // names itself when it is a nearest crossing, so no point read here is moved.)
+    // Each point's group. A lone point is normally its sample's nearest crossing, already there;
+    // the others (a nearest crossing that went to its edge's other end, at a tie of float
+    // distances) move to where their nearest crossing was made, after every such place is read.
+    tbb::enumerable_thread_specific<std::vector<std::pair<std::uint32_t, std::uint32_t>>> lone;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t p = r.begin(); p < r.end(); ++p) {
             const std::uint32_t q = nearest[p];
@@ -151,11 +155,18 @@ SampleWeldStats weldWarpedPoints(PolygonMesh& mesh, WarpTargets&& targets, Sampl
             if ((t >> 32) > 1) {
                 nearest[p] = std::uint32_t(t & kNone);
             } else {
-                if (q != p) mesh.points[p] = mesh.points[q];
+                if (q != p) lone.local().emplace_back(std::uint32_t(p), q);
                 nearest[p] = kNone;
             }
         }
     });
+    {
+        std::vector<std::pair<std::uint32_t, openvdb::Vec3s>> moves;
+        for (const auto& local : lone) {
+            for (const auto& m : local) moves.emplace_back(m.first, mesh.points[m.second]);
+        }
+        for (const auto& m : moves) mesh.points[m.first] = m.second;
+    }
     tally.reset();
     groups.groupOfPoint = std::move(nearest);
     const std::vector<WarpTargets::Apart>& exact = targets.exact;

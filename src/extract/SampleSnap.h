@@ -47,7 +47,8 @@ struct SnapRecords {
 /// Where snapping sends each point, as the whole volume's generate pass decides it (Extract.cc)
 /// or as snapPointsToSamples() works it out from records; weldWarpedPoints() takes it from there.
 /// A warped sample is named by its nearest violating crossing, which is a point of its own
-/// (and that point's entry names itself: no other sample's warped position is nearer to it).
+/// (and whose entry names that sample, unless the other end's warped position is exactly as
+/// near, a float tie weldWarpedPoints() allows for).
 struct WarpTargets {
     /// A crossing exactly at its warped sample, and where it goes if that sample's merge is
     /// undone (apartFromSample(), along its edge).
@@ -63,16 +64,18 @@ struct WarpTargets {
 
 /// What weldWarpedPoints() allocates per point at most, beside the targets' 4 bytes and the
 /// weld's own (checked by the weld): each warped sample's count and lowest point (8), and per
-/// group of at least two points its lowest point, size and position (20, so 10 a point).
-constexpr size_t kWarpGroupBytesPerPoint = 18;
+/// group of at least two points the group's sample, its lowest point, size and position (24, so
+/// 12 a point).
+constexpr size_t kWarpGroupBytesPerPoint = 20;
 /// What the generate pass's snapping allocates per point at most: the targets (4) and, in the
-/// worst case of every crossing exactly at its sample, an Apart each (16), then the groups.
-constexpr size_t kWarpBytesPerPoint = sizeof(std::uint32_t) + sizeof(WarpTargets::Apart) + kWarpGroupBytesPerPoint;
+/// worst case of every crossing exactly at its sample, an Apart each in the threads' lists (up
+/// to twice that as they grow) and in the sorted list they are gathered into, then the groups.
+constexpr size_t kWarpBytesPerPoint = sizeof(std::uint32_t) + 3 * sizeof(WarpTargets::Apart) + kWarpGroupBytesPerPoint;
 /// What snapping from records allocates per point at most, to check against the bound before
 /// it starts (the weld checks its own tables). The worst case is every point violating a sample
 /// of its own: beside the record (24 bytes), first the violations and the warped samples
 /// (24 + 16), then the warped samples' table (up to 16), the targets (4) and the kept-apart
-/// places (16), then the groups (kWarpGroupBytesPerPoint, the records freed).
+/// places (16); then the groups (kWarpGroupBytesPerPoint, the records freed).
 constexpr size_t kSnapBytesPerPoint = sizeof(SnapRecords::Crossing) + 24 + 16 + 16 + 4 + 16;
 
 /// @brief Weld each warped sample's points into one (weldSampleGroups()): the samples with

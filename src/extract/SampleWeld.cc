@@ -143,8 +143,8 @@ struct FanTriangle {
 };
 
 /// The triangles around each of a set of points (the fan centres), gathered in parallel: centre
-/// i's are around[start[i], start[i + 1]), in no particular order (fanShape() sorts the far
-/// edges, so nothing downstream depends on it).
+/// i's are around[start[i], start[i + 1]), in no particular order (fanShape()'s verdict does not
+/// depend on it, and the opposite pairs are paired in triangle order).
 class Fans
 {
 public:

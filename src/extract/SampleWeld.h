@@ -104,7 +104,7 @@ struct SampleWeldTrace {
 struct SampleGroups {
     static constexpr std::uint32_t kNone = ~std::uint32_t(0);
     std::vector<std::uint32_t> groupOfPoint; ///< by point: its group, or kNone
-    std::vector<std::uint32_t> first;        ///< by group, in the samples' key order: its lowest point, which stays
+    std::vector<std::uint32_t> first;        ///< by group (in any fixed order): its lowest point, which stays
     std::vector<std::uint32_t> size;         ///< by group: how many points it merges (at least 2)
     /// By group: where the point that stays goes when the merge stands (snapping's warped
     /// sample); empty when the points are there already (a sample exactly at the isovalue).

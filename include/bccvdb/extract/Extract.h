@@ -123,9 +123,8 @@ struct ExtractionOptions {
     /// above merges them into one point and removes the triangles that collapse. Thin triangles
     /// beside samples go; every point stays a crossing of the interpolated surface, and the
     /// surface moves by at most about snap × edge length. In [0, 0.5); 0 (the default) snaps
-    /// nothing. Snapping welds whatever weldSamplePoints says. Memory: up to 56 bytes a point
-    /// more (each point's edge, the sample it moves to, and a weld record for every point that
-    /// moves), checked.
+    /// nothing. Snapping welds whatever weldSamplePoints says. Memory: up to 72 bytes a point
+    /// more (the sample each point moves to, the groups) and then the weld's tables, checked.
     double snap = 0.0;
 };
 
