@@ -63,7 +63,15 @@ struct SampleWarp {
     openvdb::Vec3s position;
 };
 
-inline int popcount(std::uint32_t v) { return __builtin_popcount(v); }
+/// The set bits of @a v. (Bit arithmetic rather than __builtin_popcount, which without -mpopcnt,
+/// as this portable build is, calls libgcc's __popcountdi2: 2-3% of an extraction's time, in the
+/// count pass's statistics.)
+inline int popcount(std::uint32_t v)
+{
+    v = v - ((v >> 1) & 0x55555555u);
+    v = (v & 0x33333333u) + ((v >> 2) & 0x33333333u);
+    return int((((v + (v >> 4)) & 0x0F0F0F0Fu) * 0x01010101u) >> 24);
+}
 inline int lowestBit(std::uint32_t v) { return __builtin_ctz(v); }
 
 /// Id of an owned edge: canonical sample (x, y, z) in [0, 8)³ of the block, and slot.
