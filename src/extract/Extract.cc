@@ -755,13 +755,16 @@ struct Extractor {
     // -----------------------------------------------------------------------------------------
     // Pass 4: write points and triangles.
 
+    /// The point of owner @a o on its owned edge @a id (ownedId()), or kNoPoint when the edge has
+    /// none.
     std::uint32_t ownedGlobal(size_t o, int id) const
     {
         const int row = id / kRowIds;
         const std::uint16_t* ro = owners.rows(o);
         const RowId* ids = owners.idsOf(o);
-        const RowId* p = std::lower_bound(ids + ro[row], ids + ro[row + 1], RowId(id % kRowIds));
-        return owners.pointBase[o] + std::uint32_t(p - ids);
+        const RowId key = RowId(id % kRowIds);
+        const RowId* p = std::lower_bound(ids + ro[row], ids + ro[row + 1], key);
+        return p != ids + ro[row + 1] && *p == key ? owners.pointBase[o] + std::uint32_t(p - ids) : kNoPoint;
     }
 
     /// An edge's two samples: its canonical end (lattice la, block coordinates a) and the other
@@ -813,29 +816,27 @@ struct Extractor {
 
     /// The point on the edge in @a slot whose canonical end lies at block coordinates
     /// (@a x, @a y, @a z) (each in [-2, 9]) of owner @a o, or kNoPoint when the edge has none.
+    /// (For snapping: the block's own points count once numbered, at the stamp.)
     std::uint32_t pointOnEdge(Scratch& s, size_t o, int x, int y, int z, int slot) const
     {
         if (inBlock(x, y, z)) {
             const int id = ownedId(x, y, z, slot);
             return s.pointStamp[id] == s.stamp ? s.ownGlobal[id] : kNoPoint;
         }
+        return neighbourPoint(s, o, x, y, z, slot);
+    }
+    /// pointOnEdge() for an edge a neighbour of owner @a o owns, remembered for the block (at the
+    /// stamp) where its coordinates lie in [-1, 8].
+    std::uint32_t neighbourPoint(Scratch& s, size_t o, int x, int y, int z, int slot) const
+    {
         const bool near = x >= -1 && x <= kBlock && y >= -1 && y <= kBlock && z >= -1 && z <= kBlock;
         const int n = near ? nearId(x, y, z, slot) : 0;
         if (near && s.nearStamp[n] == s.stamp) return s.nearGlobal[n];
         const int dx = side(x), dy = side(y), dz = side(z);
         const std::int32_t nb = neighbour(o, direction(dx, dy, dz));
-        std::uint32_t g = kNoPoint;
-        if (nb >= 0) {
-            const int id = ownedId(x - dx * kBlock, y - dy * kBlock, z - dz * kBlock, slot);
-            const int row = id / kRowIds;
-            const std::uint16_t* ro = owners.rows(size_t(nb));
-            const RowId* ids = owners.idsOf(size_t(nb));
-            const RowId key = RowId(id % kRowIds);
-            const RowId* it = std::lower_bound(ids + ro[row], ids + ro[row + 1], key);
-            if (it != ids + ro[row + 1] && *it == key) g = owners.pointBase[size_t(nb)] + std::uint32_t(it - ids);
-        }
+        const std::uint32_t g =
+            nb >= 0 ? ownedGlobal(size_t(nb), ownedId(x - dx * kBlock, y - dy * kBlock, z - dz * kBlock, slot)) : kNoPoint;
         if (near) {
-            // (corner() reads these too; it asks only for edges that have points.)
             s.nearStamp[n] = s.stamp;
             s.nearGlobal[n] = g;
         }
@@ -958,6 +959,8 @@ struct Extractor {
                 mesh.points[g] = here;
                 auto keyA = [&] { return samplePointKey(e.la, origin.x() + e.ax, origin.y() + e.ay, origin.z() + e.az); };
                 auto keyB = [&] { return samplePointKey(e.lb, origin.x() + e.bx, origin.y() + e.by, origin.z() + e.bz); };
+                auto worldA = [&] { return xform.indexToWorld(sampleIndexPosition(origin, e.la, e.ax, e.ay, e.az)); };
+                auto worldB = [&] { return xform.indexToWorld(sampleIndexPosition(origin, e.lb, e.bx, e.by, e.bz)); };
                 if (kRegion) {
                     // The key, and what the merge's snapping or weld will need, as the whole
                     // extraction decides or records it below (Region.h).
@@ -981,8 +984,7 @@ struct Extractor {
                     if (!w || here != w->position) continue;
                     // A crossing exactly at its warped sample is kept apart along its edge.
                     const bool atA = w == &wa;
-                    const Vec3d pa = xform.indexToWorld(sampleIndexPosition(origin, e.la, e.ax, e.ay, e.az));
-                    const Vec3d pb = xform.indexToWorld(sampleIndexPosition(origin, e.lb, e.bx, e.by, e.bz));
+                    const Vec3d pa = worldA(), pb = worldB();
                     const Vec3d& sample = atA ? pa : pb;
                     if (here == openvdb::Vec3s(float(sample.x()), float(sample.y()), float(sample.z()))) {
                         exactAtSample.local().push_back({g, apartFromSample(sample, atA ? pb : pa)});
@@ -991,8 +993,7 @@ struct Extractor {
                     // The above end exactly at the isovalue: the point is that sample.
                     // (Snapping records none: a crossing exactly at a sample violates it.)
                     const bool atA = tpar == 0.0;
-                    const Vec3d pa = xform.indexToWorld(sampleIndexPosition(origin, e.la, e.ax, e.ay, e.az));
-                    const Vec3d pb = xform.indexToWorld(sampleIndexPosition(origin, e.lb, e.bx, e.by, e.bz));
+                    const Vec3d pa = worldA(), pb = worldB();
                     samplePoints.local().push_back({atA ? keyA() : keyB(), g, apartFromSample(atA ? pa : pb, atA ? pb : pa)});
                 }
             }
@@ -1004,15 +1005,7 @@ struct Extractor {
         if (!warp) buildMasks(s);
         buildPossible(s);
         auto corner = [&](int kx, int ky, int kz, int slot) -> std::uint32_t {
-            if (inBlock(kx, ky, kz)) return s.ownGlobal[ownedId(kx, ky, kz, slot)];
-            const int near = nearId(kx, ky, kz, slot);
-            if (s.nearStamp[near] == s.stamp) return s.nearGlobal[near];
-            const int dx = side(kx), dy = side(ky), dz = side(kz);
-            const std::uint32_t g = ownedGlobal(size_t(neighbour(o, direction(dx, dy, dz))),
-                ownedId(kx - dx * kBlock, ky - dy * kBlock, kz - dz * kBlock, slot));
-            s.nearStamp[near] = s.stamp;
-            s.nearGlobal[near] = g;
-            return g;
+            return inBlock(kx, ky, kz) ? s.ownGlobal[ownedId(kx, ky, kz, slot)] : neighbourPoint(s, o, kx, ky, kz, slot);
         };
         // Triangles, in the order of anchors (x, y, z), then cells, then the table.
         openvdb::Vec3I* out = mesh.triangles.data() + triBase;
