@@ -707,7 +707,9 @@ int main(int argc, char** argv)
             s.targets = true;
             s.mc = false;
             s.methods = {Method::MT, Method::MMO, Method::MMH};
-            workloads = {"W1", "W2", "scaling", "snap"};
+            // (snap beside W2, whose sphere it meshes: after scaling's radius-1200 runs, its
+            // unsnapped mt row took 502-546 ms against W2's 421-446 in the same runs.)
+            workloads = {"W1", "W2", "snap", "scaling"};
             radii = {100, 200, 400, 800, 1200};
         } else {
             return usage(argv[0]);

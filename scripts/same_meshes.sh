@@ -4,6 +4,8 @@
 # old commit's vdb_bcc somewhere, then
 #   scripts/same_meshes.sh OLD/vdb_bcc build/bin/vdb_bcc
 # It writes each case's PLY (no normals) with both and prints the cases that differ; exit 1 if any.
+# With POINT_ORDER=any, the meshes need only be the same up to how their points are numbered
+# (scripts/ply_canonical.py: the same points, the same faces in the same order, corner by corner).
 # Cases: level-set spheres through samples (radius 18) and not (40), Marschner-Lobb in float and
 # 8 bits at an integer isovalue (samples at the isovalue: merges, some undone), two real volumes
 # resampled (neghip nearest, nucleon linear; the active and allactive rules), every BCC method
@@ -11,14 +13,16 @@
 set -u
 if [ $# -ne 2 ]; then echo "usage: $0 OLD_VDB_BCC NEW_VDB_BCC" >&2; exit 2; fi
 OLD=$1 NEW=$2
+DIGEST=md5sum
+if [ "${POINT_ORDER:-}" = any ]; then DIGEST="python3 $(cd "$(dirname "$0")" && pwd)/ply_canonical.py /dev/stdin"; fi
 DATA=$(cd "$(dirname "$0")/.." && pwd)/../shared/data
 TMP=$(mktemp -d); trap 'rm -rf "$TMP"' EXIT
 differ=0 cases=0
 one() {
     local name=$1; shift
     local a b
-    a=$("$OLD" "$@" -write "$TMP/a.ply" 2>&1 >/dev/null && md5sum < "$TMP/a.ply") || a="failed: $(tail -1 <<<"$a")"
-    b=$("$NEW" "$@" -write "$TMP/b.ply" 2>&1 >/dev/null && md5sum < "$TMP/b.ply") || b="failed: $(tail -1 <<<"$b")"
+    a=$("$OLD" "$@" -write "$TMP/a.ply" 2>&1 >/dev/null && $DIGEST < "$TMP/a.ply") || a="failed: $(tail -1 <<<"$a")"
+    b=$("$NEW" "$@" -write "$TMP/b.ply" 2>&1 >/dev/null && $DIGEST < "$TMP/b.ply") || b="failed: $(tail -1 <<<"$b")"
     cases=$((cases + 1))
     if [ "$a" != "$b" ]; then echo "differs: $name ($*)"; differ=$((differ + 1)); fi
 }

@@ -102,75 +102,56 @@ SnapRecords::SnapRecords(size_t points)
 SampleWeldStats weldWarpedPoints(PolygonMesh& mesh, WarpTargets&& targets, SampleWeldTrace* trace)
 {
     if (trace) *trace = SampleWeldTrace();
-
     constexpr std::uint32_t kNone = SampleGroups::kNone;
     const size_t np = mesh.points.size();
     std::vector<std::uint32_t>& nearest = targets.nearest;
-    // Each warped sample's points, counted, and the lowest of them (by its nearest crossing), in
-    // one word: the count above, the lowest point below.
-    std::unique_ptr<std::atomic<std::uint64_t>[]> tally(new std::atomic<std::uint64_t>[np]);
-    adviseHugePages(tally.get(), np * sizeof(std::atomic<std::uint64_t>));
+    // Each warped sample's points merge into its nearest crossing, which lies at the warped
+    // position already: the nearest crossings are the groups' representatives. First, which of
+    // them another point goes to (a warped sample whose only point is its nearest crossing is no
+    // group; the flags are relaxed stores of one value, so their order does not matter), and the
+    // points whose nearest crossing went to its edge's other end: that end's warped position is
+    // exactly as near (a tie of float distances), the two warped samples lie at one position,
+    // and their points make one group, represented by the end of the chain.
+    std::unique_ptr<std::atomic<std::uint8_t>[]> joined(new std::atomic<std::uint8_t>[np]);
+    adviseHugePages(joined.get(), np);
     tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t p = r.begin(); p < r.end(); ++p) tally[p].store(kNone, std::memory_order_relaxed);
+        for (size_t p = r.begin(); p < r.end(); ++p) joined[p].store(0, std::memory_order_relaxed);
     });
+    tbb::enumerable_thread_specific<std::vector<std::uint32_t>> chained;
     tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096), [&](const tbb::blocked_range<size_t>& r) {
         for (size_t p = r.begin(); p < r.end(); ++p) {
             const std::uint32_t q = nearest[p];
-            if (q == kNone) continue;
-            std::uint64_t t = tally[q].load(std::memory_order_relaxed);
-            for (;;) {
-                const std::uint64_t low = std::min<std::uint64_t>(t & kNone, p);
-                if (tally[q].compare_exchange_weak(t, ((t >> 32) + 1) << 32 | low, std::memory_order_relaxed)) break;
-            }
+            if (q == kNone || q == p) continue;
+            joined[q].store(1, std::memory_order_relaxed);
+            if (nearest[q] != q) chained.local().push_back(std::uint32_t(p));
         }
     });
-    auto countOf = [&](std::uint32_t q) { return std::uint32_t(tally[q].load(std::memory_order_relaxed) >> 32); };
-    // The samples with several points are the weld's groups, in the order of their nearest
-    // crossings; each group's number then replaces its lowest point in the tally.
-    auto several = [&](std::uint32_t q) { return countOf(q) > 1; };
+    {
+        // (Resolved from the targets as they were, then written.)
+        std::vector<std::pair<std::uint32_t, std::uint32_t>> resolved;
+        for (const auto& local : chained) {
+            for (std::uint32_t p : local) {
+                std::uint32_t r = nearest[p];
+                for (int step = 0; step < 64 && nearest[r] != r; ++step) r = nearest[r];
+                if (nearest[r] != r) r = kNone; // (no end: cannot happen, as the positions are one)
+                resolved.emplace_back(p, r);
+            }
+        }
+        for (const auto& m : resolved) {
+            nearest[m.first] = m.second;
+            if (m.second != kNone) joined[m.second].store(1, std::memory_order_relaxed);
+        }
+    }
+    tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096), [&](const tbb::blocked_range<size_t>& r) {
+        for (size_t p = r.begin(); p < r.end(); ++p) {
+            if (nearest[p] == p && !joined[p].load(std::memory_order_relaxed)) nearest[p] = kNone;
+        }
+    });
+    joined.reset();
     SampleGroups groups;
-    {
-        const std::vector<std::uint32_t> samples = parallelPack(np, several);
-        groups.first.resize(samples.size());
-        groups.size.resize(samples.size());
-        groups.position.resize(samples.size());
-        tbb::parallel_for(size_t(0), samples.size(), [&](size_t g) {
-            const std::uint32_t q = samples[g];
-            const std::uint64_t t = tally[q].load(std::memory_order_relaxed);
-            groups.first[g] = std::uint32_t(t & kNone);
-            groups.size[g] = std::uint32_t(t >> 32);
-            groups.position[g] = mesh.points[q];
-            tally[q].store((t >> 32) << 32 | g, std::memory_order_relaxed);
-        });
-    }
-    // Each point's group. A lone point is normally its sample's nearest crossing, already there;
-    // the others (a nearest crossing that went to its edge's other end, at a tie of float
-    // distances) move to where their nearest crossing was made, after every such place is read.
-    tbb::enumerable_thread_specific<std::vector<std::pair<std::uint32_t, std::uint32_t>>> lone;
-    tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096), [&](const tbb::blocked_range<size_t>& r) {
-        for (size_t p = r.begin(); p < r.end(); ++p) {
-            const std::uint32_t q = nearest[p];
-            if (q == kNone) continue;
-            const std::uint64_t t = tally[q].load(std::memory_order_relaxed);
-            if ((t >> 32) > 1) {
-                nearest[p] = std::uint32_t(t & kNone);
-            } else {
-                if (q != p) lone.local().emplace_back(std::uint32_t(p), q);
-                nearest[p] = kNone;
-            }
-        }
-    });
-    {
-        std::vector<std::pair<std::uint32_t, openvdb::Vec3s>> moves;
-        for (const auto& local : lone) {
-            for (const auto& m : local) moves.emplace_back(m.first, mesh.points[m.second]);
-        }
-        for (const auto& m : moves) mesh.points[m.first] = m.second;
-    }
-    tally.reset();
-    groups.groupOfPoint = std::move(nearest);
+    groups.into = std::move(nearest);
     const std::vector<WarpTargets::Apart>& exact = targets.exact;
-    return weldSampleGroups(mesh, groups,
+    return weldSampleGroups(mesh, std::move(groups),
         [&](std::uint32_t, std::uint32_t, std::uint32_t p) {
             const auto it = std::lower_bound(exact.begin(), exact.end(), p,
                 [](const WarpTargets::Apart& a, std::uint32_t q) { return a.point < q; });

@@ -63,10 +63,10 @@ struct WarpTargets {
 };
 
 /// What weldWarpedPoints() allocates per point at most, beside the targets' 4 bytes and the
-/// weld's own (checked by the weld): each warped sample's count and lowest point (8), and per
-/// group of at least two points the group's sample, its lowest point, size and position (24, so
-/// 12 a point).
-constexpr size_t kWarpGroupBytesPerPoint = 20;
+/// weld's own (checked by the weld): whether another point goes to it (1) and, in the worst case
+/// of every point's nearest crossing going to its edge's other end, the threads' lists of such
+/// points (4, up to twice that as they grow) and their resolved targets (8).
+constexpr size_t kWarpGroupBytesPerPoint = 1 + 2 * sizeof(std::uint32_t) + 8;
 /// What the generate pass's snapping allocates per point at most: the targets (4) and, in the
 /// worst case of every crossing exactly at its sample, an Apart each in the threads' lists (up
 /// to twice that as they grow) and in the sorted list they are gathered into, then the groups.
@@ -79,9 +79,11 @@ constexpr size_t kWarpBytesPerPoint = sizeof(std::uint32_t) + 3 * sizeof(WarpTar
 constexpr size_t kSnapBytesPerPoint = sizeof(SnapRecords::Crossing) + 24 + 16 + 16 + 4 + 16;
 
 /// @brief Weld each warped sample's points into one (weldSampleGroups()): the samples with
-/// several points are the groups, in the order of their nearest crossings; a lone point is
-/// already its sample's nearest crossing. A point whose merge the weld undoes goes back to where
-/// it was, or, for a crossing exactly at the sample, to its WarpTargets::exact place.
+/// several points are the groups, each represented by its nearest crossing, which lies at the
+/// warped position already (two warped samples at one position, a tie of float distances, make
+/// one group); a lone point is already its sample's nearest crossing. A point whose merge the
+/// weld undoes stays where it was, or, for a crossing exactly at the sample, goes to its
+/// WarpTargets::exact place.
 /// @param targets  consumed
 /// @param trace    when given, gets what the weld kept (SampleWeldTrace)
 SampleWeldStats weldWarpedPoints(PolygonMesh& mesh, WarpTargets&& targets, SampleWeldTrace* trace = nullptr);

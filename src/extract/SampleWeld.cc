@@ -8,10 +8,13 @@
 
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
+#include <tbb/parallel_reduce.h>
 #include <tbb/parallel_sort.h>
 
 #include <algorithm>
 #include <cstring>
+#include <functional>
+#include <stdexcept>
 #include <type_traits>
 #include <array>
 #include <atomic>
@@ -25,8 +28,15 @@ namespace detail {
 
 namespace {
 
-/// A triangle around a point, as its two other corners in the triangle's order.
-using FarEdge = std::pair<std::uint32_t, std::uint32_t>;
+/// A triangle around a point, as its two other corners in the triangle's order. (Plain members,
+/// so that an array of them is not zero-filled when it is made.)
+struct FarEdge {
+    std::uint32_t first, second;
+};
+inline bool operator<(const FarEdge& x, const FarEdge& y)
+{
+    return x.first != y.first ? x.first < y.first : x.second < y.second;
+}
 
 /// What the triangles around a point make of it, from their far edges.
 enum class FanShape {
@@ -88,7 +98,7 @@ FanShape fanShape(FarEdge* first, FarEdge* last)
         if (e->first == (e - 1)->first) return FanShape::Other; // a neighbour starts two far edges
     }
     auto next = [&](std::uint32_t a) -> const FarEdge* {
-        const FarEdge* it = std::lower_bound(first, last, FarEdge(a, 0));
+        const FarEdge* it = std::lower_bound(first, last, FarEdge{a, 0});
         return it != last && it->first == a ? it : nullptr;
     };
     // A chain starts at the one neighbour that ends no far edge.
@@ -136,15 +146,31 @@ namespace {
 
 constexpr std::uint32_t kNone = SampleGroups::kNone;
 
-/// A triangle around a fan's centre: its far edge (a, b) and the triangle. (Plain members, so
-/// that an array of them is not zero-filled when it is made.)
+/// A triangle around a fan's centre: its far edge (a, b) and the triangle, for the fans whose
+/// triangles must be known (the opposite pairs). (Plain members, as FarEdge's.)
 struct FanTriangle {
     std::uint32_t a, b, triangle;
 };
 
-/// The triangles around each of a set of points (the fan centres), gathered in parallel: centre
-/// i's are around[start[i], start[i + 1]), in no particular order (fanShape()'s verdict does not
-/// depend on it, and the opposite pairs are paired in triangle order).
+/// The fan entry of triangle @a t, @a tri, at its corner @a k.
+template<typename Entry>
+Entry fanEntry(const openvdb::Vec3I& tri, int k, std::uint32_t t);
+template<>
+inline FarEdge fanEntry<FarEdge>(const openvdb::Vec3I& tri, int k, std::uint32_t)
+{
+    return {tri[(k + 1) % 3], tri[(k + 2) % 3]};
+}
+template<>
+inline FanTriangle fanEntry<FanTriangle>(const openvdb::Vec3I& tri, int k, std::uint32_t t)
+{
+    return {tri[(k + 1) % 3], tri[(k + 2) % 3], t};
+}
+
+/// The triangles around each of a set of points (the fan centres), gathered in parallel, as
+/// @a Entry (FarEdge or FanTriangle): centre i's are around[begin(i), end(i)), in no particular
+/// order (fanShape()'s verdict does not depend on it, and the opposite pairs are paired in
+/// triangle order).
+template<typename Entry>
 class Fans
 {
 public:
@@ -171,59 +197,138 @@ public:
         tbb::parallel_for(size_t(0), centres.size(), [&](size_t i) {
             mSlot[centres[i]].store(std::uint32_t(i), std::memory_order_relaxed);
         });
-        checkAllocation(saturatingMul(centres.size() + 1, sizeof(std::atomic<std::uint32_t>) + sizeof(std::uint32_t)), mWhat);
-        std::unique_ptr<std::atomic<std::uint32_t>[]> count(new std::atomic<std::uint32_t>[centres.size() + 1]);
-        adviseHugePages(count.get(), (centres.size() + 1) * sizeof(std::atomic<std::uint32_t>));
-        tbb::parallel_for(size_t(0), centres.size() + 1, [&](size_t i) { count[i].store(0, std::memory_order_relaxed); });
+        // Each centre's count, then its fill cursor, then the end of its triangles (one array,
+        // kept from round to round while it is large enough).
+        const size_t nc = centres.size();
+        if (mEndCapacity < nc) {
+            checkAllocation(saturatingMul(nc, sizeof(std::atomic<std::uint32_t>)), mWhat);
+            mEnd.reset(new std::atomic<std::uint32_t>[nc]);
+            adviseHugePages(mEnd.get(), nc * sizeof(std::atomic<std::uint32_t>));
+            mEndCapacity = nc;
+        }
+        tbb::parallel_for(size_t(0), nc, [&](size_t i) { mEnd[i].store(0, std::memory_order_relaxed); });
         forAll([&](const openvdb::Vec3I& tri, std::uint32_t) {
             for (int k = 0; k < 3; ++k) {
                 const std::uint32_t s = mSlot[tri[k]].load(std::memory_order_relaxed);
-                if (s != kNone) count[s + 1].fetch_add(1, std::memory_order_relaxed);
+                if (s != kNone) mEnd[s].fetch_add(1, std::memory_order_relaxed);
             }
         });
-        reserveHuge(start, centres.size() + 1);
-        start.resize(centres.size() + 1);
-        start[0] = 0;
-        for (size_t i = 0; i < centres.size(); ++i) {
-            start[i + 1] = start[i] + count[i + 1].load(std::memory_order_relaxed);
-            count[i].store(start[i], std::memory_order_relaxed); // now each centre's fill cursor
+        std::uint64_t total = 0;
+        for (size_t i = 0; i < nc; ++i) {
+            const std::uint32_t n = mEnd[i].load(std::memory_order_relaxed);
+            mEnd[i].store(std::uint32_t(total), std::memory_order_relaxed);
+            total += n;
         }
-        if (around.size() < start.back()) {
+        if (total >= kNone) throw std::length_error("welding the points that lie on samples: too many triangles around them");
+        if (around.size() < total) {
             // (Not zero-filled: the threads first touch what they write. Kept from round to round
             // while it is large enough.)
-            checkAllocation(saturatingMul(start.back(), sizeof(FanTriangle)), mWhat);
-            around = Buffer<FanTriangle>();
-            around.allocate(start.back());
+            checkAllocation(saturatingMul(total, sizeof(Entry)), mWhat);
+            around = Buffer<Entry>();
+            around.allocate(size_t(total));
         }
         forAll([&](const openvdb::Vec3I& tri, std::uint32_t t) {
             for (int k = 0; k < 3; ++k) {
                 const std::uint32_t s = mSlot[tri[k]].load(std::memory_order_relaxed);
-                if (s != kNone) {
-                    around[count[s].fetch_add(1, std::memory_order_relaxed)] = {tri[(k + 1) % 3], tri[(k + 2) % 3], t};
-                }
+                if (s != kNone) around[mEnd[s].fetch_add(1, std::memory_order_relaxed)] = fanEntry<Entry>(tri, k, t);
             }
         });
-        tbb::parallel_for(size_t(0), centres.size(), [&](size_t i) {
+        tbb::parallel_for(size_t(0), nc, [&](size_t i) {
             mSlot[centres[i]].store(kNone, std::memory_order_relaxed);
         });
     }
 
-    /// The far edges of centre @a i's triangles that @a keep keeps, in @a out (cleared first).
-    template<typename KeepFn>
-    void farEdges(size_t i, const KeepFn& keep, std::vector<FarEdge>& out) const
-    {
-        out.clear();
-        for (std::uint32_t k = start[i]; k < start[i + 1]; ++k) {
-            if (keep(around[k].triangle)) out.emplace_back(around[k].a, around[k].b);
-        }
-    }
+    std::uint32_t begin(size_t i) const { return i == 0 ? 0 : mEnd[i - 1].load(std::memory_order_relaxed); }
+    std::uint32_t end(size_t i) const { return mEnd[i].load(std::memory_order_relaxed); }
 
     std::vector<std::uint32_t> centres; ///< ascending
-    std::vector<std::uint32_t> start;   ///< centres.size() + 1 offsets into around
-    Buffer<FanTriangle> around;         ///< (possibly longer than start.back())
+    Buffer<Entry> around;               ///< (possibly longer than the fans)
 
 private:
     std::unique_ptr<std::atomic<std::uint32_t>[]> mSlot; ///< each point's place among the centres
+    std::unique_ptr<std::atomic<std::uint32_t>[]> mEnd;  ///< by centre
+    size_t mPoints = 0, mEndCapacity = 0;
+    std::string mWhat;
+};
+
+/// The triangles around every point of a mesh, as far edges, gathered in parallel: point p's are
+/// around[begin(p), end(p)), in no particular order. (For the merged mesh, whose points nearly
+/// all lie where a merge changed something: gathering every point's fan costs less than finding
+/// those points first.)
+class PointFans
+{
+public:
+    /// @param what  what the memory is for, in the messages of the checks against the bound
+    PointFans(size_t points, const std::string& what) : mPoints(points), mWhat(what)
+    {
+        checkAllocation(saturatingMul(points, sizeof(std::atomic<std::uint32_t>)), mWhat);
+        mEnd.reset(new std::atomic<std::uint32_t>[points]);
+        adviseHugePages(mEnd.get(), points * sizeof(std::atomic<std::uint32_t>));
+    }
+
+    /// Gather the fans of the triangles that @a forAll visits: it takes a function of a
+    /// triangle's corners and calls it on each, possibly in parallel, and must visit the same
+    /// triangles each of the two times it is called.
+    template<typename AllFn>
+    void gather(const AllFn& forAll)
+    {
+        constexpr size_t kChunk = 1 << 14;
+        const size_t chunks = (mPoints + kChunk - 1) / kChunk;
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, mPoints, kChunk), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t p = r.begin(); p < r.end(); ++p) mEnd[p].store(0, std::memory_order_relaxed);
+        });
+        forAll([&](const openvdb::Vec3I& tri) {
+            for (int k = 0; k < 3; ++k) mEnd[tri[k]].fetch_add(1, std::memory_order_relaxed);
+        });
+        // Each point's count becomes its fill cursor (a prefix over fixed chunks, in parallel),
+        // which the fill then moves to the end of its triangles.
+        std::vector<std::uint64_t> offset(chunks + 1, 0);
+        tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+            std::uint64_t n = 0;
+            for (size_t p = c * kChunk, e = std::min(mPoints, p + kChunk); p < e; ++p) n += mEnd[p].load(std::memory_order_relaxed);
+            offset[c + 1] = n;
+        });
+        for (size_t c = 0; c < chunks; ++c) offset[c + 1] += offset[c];
+        if (offset.back() >= kNone) throw std::length_error("welding the points that lie on samples: too many triangles");
+        tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+            std::uint64_t at = offset[c];
+            for (size_t p = c * kChunk, e = std::min(mPoints, p + kChunk); p < e; ++p) {
+                const std::uint32_t n = mEnd[p].load(std::memory_order_relaxed);
+                mEnd[p].store(std::uint32_t(at), std::memory_order_relaxed);
+                at += n;
+            }
+        });
+        if (around.size() < offset.back()) {
+            // (Not zero-filled: the threads first touch what they write. Kept from round to round
+            // while it is large enough.)
+            checkAllocation(saturatingMul(offset.back(), sizeof(FarEdge)), mWhat);
+            around = Buffer<FarEdge>();
+            around.allocate(size_t(offset.back()));
+        }
+        forAll([&](const openvdb::Vec3I& tri) {
+            for (int k = 0; k < 3; ++k) {
+                around[mEnd[tri[k]].fetch_add(1, std::memory_order_relaxed)] = fanEntry<FarEdge>(tri, k, 0);
+            }
+        });
+    }
+
+    std::uint32_t begin(size_t p) const { return p == 0 ? 0 : mEnd[p - 1].load(std::memory_order_relaxed); }
+    std::uint32_t end(size_t p) const { return mEnd[p].load(std::memory_order_relaxed); }
+    FarEdge* first(size_t p) { return around.data() + begin(p); }
+    FarEdge* last(size_t p) { return around.data() + end(p); }
+
+    /// The per-point table (for a caller to reuse its memory: the fans are gone).
+    std::unique_ptr<std::atomic<std::uint32_t>[]> release()
+    {
+        mPoints = 0;
+        around = Buffer<FarEdge>();
+        return std::move(mEnd);
+    }
+
+    Buffer<FarEdge> around; ///< (possibly longer than the fans)
+
+private:
+    std::unique_ptr<std::atomic<std::uint32_t>[]> mEnd; ///< by point
     size_t mPoints = 0;
     std::string mWhat;
 };
@@ -271,38 +376,38 @@ size_t compactInPlace(std::vector<T>& v, const KeepFn& keep, const MakeFn& make)
 } // namespace
 
 SampleWeldStats weldSampleGroups(
-    PolygonMesh& mesh, const SampleGroups& groups, const KeptApartFn& apart, SampleWeldTrace* trace)
+    PolygonMesh& mesh, SampleGroups&& groups, const KeptApartFn& apart, SampleWeldTrace* trace)
 {
     SampleWeldStats st;
     if (trace) *trace = SampleWeldTrace();
-    const size_t ng = groups.first.size();
-    if (ng == 0) return st; // every sample's point was alone: nothing coincides
+    std::vector<std::uint32_t>& into = groups.into;
     const size_t np = mesh.points.size(), nt = mesh.triangles.size();
-    const std::vector<std::uint32_t>& groupOfPoint = groups.groupOfPoint;
+    if (into.size() != np) throw std::logic_error("weldSampleGroups: the groups are not the mesh's");
+    const bool anyGroup = tbb::parallel_reduce(tbb::blocked_range<size_t>(0, np, 1 << 14), false,
+        [&](const tbb::blocked_range<size_t>& r, bool any) {
+            for (size_t p = r.begin(); p < r.end() && !any; ++p) any = into[p] != kNone;
+            return any;
+        },
+        [](bool a, bool b) { return a || b; });
+    if (!anyGroup) return st; // every sample's point was alone: nothing coincides
     // The weld's tables are checked against the bound as their sizes become known: first those
-    // per point (its target, its place among the fans' centres, whether it lay on the surface's
-    // boundary, whether it is used, its new index, the trace's kept list) and per triangle
-    // (whether it stays, the trace's kept list); the fans' triangles are checked when they are
-    // counted.
+    // per point (the end of its fan, then its new index; the trace's kept list; whether it is
+    // used; whether it lay on the surface's boundary and whether its merge is being undone, when
+    // asked) and per triangle (whether it stays, the trace's kept list); the fans' triangles are
+    // checked when they are counted.
     const std::string what = "welding the points that lie on samples (" + std::to_string(np) + " points)";
-    checkAllocation(saturatingAdd(saturatingMul(np, 4 * sizeof(std::uint32_t) + 2),
+    checkAllocation(saturatingAdd(saturatingMul(np, 2 * sizeof(std::uint32_t) + 3),
                         saturatingMul(nt, 1 + sizeof(std::uint32_t))),
         what);
-    std::vector<std::uint8_t> active(ng, 1);
-    // Each point's target, the point its group's merge makes it (itself when it has none or the
-    // merge is undone): worked out once a round, in point order, so that the passes over the
-    // triangles read one array near their corners rather than the groups' tables.
-    Buffer<std::uint32_t> targets;
-    targets.allocate(np);
-    auto retarget = [&] {
-        forEachIndex(np, [&](size_t p) {
-            const std::uint32_t g = groupOfPoint[p];
-            targets[p] = g != kNone && active[g] ? groups.first[g] : std::uint32_t(p);
-        });
+    // A point's target is the point its group's merge makes it: its representative, or itself
+    // when it has no group. An undone merge's points leave their group (into = kNone): from then
+    // on they are as the extractor made them, as are the triangles around them.
+    auto target = [&](std::uint32_t p) {
+        const std::uint32_t r = into[p];
+        return r == kNone ? p : r;
     };
-    auto target = [&](std::uint32_t p) { return targets[p]; };
     auto grouped = [&](const openvdb::Vec3I& tri) {
-        return groupOfPoint[tri[0]] != kNone || groupOfPoint[tri[1]] != kNone || groupOfPoint[tri[2]] != kNone;
+        return into[tri[0]] != kNone || into[tri[1]] != kNone || into[tri[2]] != kNone;
     };
     auto mergedTriangle = [&](const openvdb::Vec3I& tri) {
         return openvdb::Vec3I(target(tri[0]), target(tri[1]), target(tri[2]));
@@ -327,245 +432,315 @@ SampleWeldStats weldSampleGroups(
     // has an open fan, and a merge there may keep one. Whether a point lay on the boundary before
     // any merge (its fan as made was open), and whether a group holds such a point, is asked only
     // of the points whose merged fans are open, and worked out then: on a closed surface that
-    // is none, and the fans as made are never gathered.
+    // is none, and neither the fans as made nor the table are made.
     enum : std::uint8_t { kUnknown = 0, kInterior = 1, kBoundary = 2 };
-    std::vector<std::uint8_t> onBoundary = hugeVector<std::uint8_t>(np, kUnknown);
-    std::vector<std::uint8_t> groupOnBoundary(ng, kUnknown);
-    Fans fans(np, what);
-    std::unique_ptr<Fans> madeFans; // the fans as made, of the points asked about
-    std::vector<FanShape> shapes;
+    std::vector<std::uint8_t> onBoundary;                     // by point, once asked
+    std::unordered_map<std::uint32_t, bool> groupOnBoundary; // by representative, once asked
+    // The fans of the merged mesh, as far edges, of every point; those that are not one cycle or
+    // chain are gathered again with their triangles (to find the opposite pairs among them).
+    PointFans fans(np, what);
+    std::unique_ptr<Fans<FanTriangle>> others;
+    std::unique_ptr<Fans<FarEdge>> madeFans; // the fans as made, of the points asked about
     tbb::enumerable_thread_specific<std::vector<FarEdge>> buffers;
     // A group's points, for the boundary question: found the first time it is asked.
     std::unordered_map<std::uint32_t, std::vector<std::uint32_t>> membersOf;
+    // The points of the merges undone, with their representatives.
+    std::vector<std::pair<std::uint32_t, std::uint32_t>> undonePoints;
+    std::vector<std::uint8_t> undoing; // by point: whether it represents a merge undone this round
+    // The points whose fans are not one cycle (ascending), and what the fans are.
+    std::vector<std::uint32_t> chainPoints, otherPoints;
+    std::vector<FanShape> otherShapes; // by otherPoints, once their pairs are gone
+    auto shapeOf = [](FarEdge* first, FarEdge* last) {
+        return first == last ? FanShape::Cycle : fanShape(first, last); // (no fan: nothing to check)
+    };
+    // The far edges of the triangles that stay around otherPoints[j] (cleared first).
+    auto otherFarEdges = [&](size_t j, std::vector<FarEdge>& out) {
+        out.clear();
+        for (std::uint32_t k = others->begin(j); k < others->end(j); ++k) {
+            const FanTriangle& f = others->around[k];
+            if (keep[f.triangle]) out.push_back({f.a, f.b});
+        }
+    };
 
     // Merge every group, check the surface stays a closed 2-manifold around every point the
     // merge touched, undo the groups where it does not, and repeat until nothing fails (at
     // worst every merge is undone, giving back the extractor's manifold mesh). Each round
     // decides from the groups as they were at its start, so the result does not depend on the
     // order in which the fans are checked.
-    tbb::enumerable_thread_specific<std::vector<std::uint32_t>> undone, pairs;
+    tbb::enumerable_thread_specific<std::vector<std::uint32_t>> undone, pairs, chains, bad;
 
     for (;;) {
-        retarget();
-        // Corners to their targets; a repeated corner collapses the triangle. The corners of the
-        // triangles a merge can change, as merged, are the points whose fans a merge can change,
-        // the centres of the fans gathered.
-        fans.gather([&](auto&& mark) {
+        // Corners to their targets; a repeated corner collapses the triangle.
+        fans.gather([&](auto&& fn) {
             forEachIndex(nt, [&](size_t t) {
                 const openvdb::Vec3I& made = mesh.triangles[t];
                 if (!grouped(made)) {
                     keep[t] = 1;
+                    fn(made);
                     return;
                 }
                 const openvdb::Vec3I tri = mergedTriangle(made);
                 keep[t] = !(tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]);
-                for (int k = 0; k < 3; ++k) mark(tri[k]);
+                if (keep[t]) fn(tri);
             });
-        }, asMerged);
-        const size_t nc = fans.centres.size();
-        shapes.resize(nc);
-        auto judge = [&](size_t i, std::vector<FarEdge>& far) {
-            fans.farEdges(i, kept, far);
-            shapes[i] = far.empty() ? FanShape::Cycle : fanShape(far.data(), far.data() + far.size()); // (no fan: nothing to check)
+        });
+        // Judge every fan. Only the points a merge touched can fail: a point whose fan holds no
+        // point of a group (and which is none) has its fan as the extractor made it, open only
+        // where the extractor's surface was. (Those are the points whose fans a merge can change:
+        // the corners of the triangles it changes that keep a triangle, as such a triangle, or
+        // one beside a collapsed one, holds the group's point.)
+        auto touched = [&](std::uint32_t p) {
+            if (into[p] != kNone) return true;
+            for (const FarEdge* e = fans.first(p); e != fans.last(p); ++e) {
+                if (into[e->first] != kNone || into[e->second] != kNone) return true;
+            }
+            return false;
         };
-        // Opposite pairs on the same three points: a face of the lattice at the isovalue with
-        // samples below on both sides. Before the merge no two triangles shared their three points,
-        // so such pairs are among the merged ones; each pair makes a fan of two triangles in the
-        // fans of its corners, which are then not one cycle or chain. The pairs are found at their
-        // lowest corner, among the triangles on the same three points: the k-th of one orientation
-        // is paired with the k-th of the other, in triangle order.
-        for (auto& local : pairs) local.clear();
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, nc, 256), [&](const tbb::blocked_range<size_t>& r) {
-            std::vector<FarEdge>& far = buffers.local();
-            auto& out = pairs.local();
-            struct Side {
-                std::uint32_t lo, hi, triangle;
-                bool odd;
-                bool operator<(const Side& o) const
-                {
-                    if (lo != o.lo) return lo < o.lo;
-                    if (hi != o.hi) return hi < o.hi;
-                    return triangle < o.triangle;
-                }
-            };
-            std::vector<Side> sides;
-            for (size_t i = r.begin(); i < r.end(); ++i) {
-                judge(i, far);
-                if (shapes[i] != FanShape::Other) continue;
-                const std::uint32_t v = fans.centres[i];
-                sides.clear();
-                for (std::uint32_t k = fans.start[i]; k < fans.start[i + 1]; ++k) {
-                    const FanTriangle& f = fans.around[k];
-                    if (!keep[f.triangle] || f.a < v || f.b < v) continue;
-                    // (v, a, b) is a rotation of the triangle as stored; sorting its corners takes an
-                    // odd permutation when a > b.
-                    sides.push_back({std::min(f.a, f.b), std::max(f.a, f.b), f.triangle, f.a > f.b});
-                }
-                std::sort(sides.begin(), sides.end());
-                for (size_t a0 = 0; a0 < sides.size();) {
-                    size_t b0 = a0 + 1;
-                    while (b0 < sides.size() && sides[b0].lo == sides[a0].lo && sides[b0].hi == sides[a0].hi) ++b0;
-                    for (size_t a = a0, b = a0; b0 - a0 > 1;) {
-                        while (a < b0 && sides[a].odd) ++a;
-                        while (b < b0 && !sides[b].odd) ++b;
-                        if (a == b0 || b == b0) break;
-                        out.push_back(sides[a++].triangle);
-                        out.push_back(sides[b++].triangle);
-                    }
-                    a0 = b0;
-                }
+        for (auto& local : chains) local.clear();
+        for (auto& local : bad) local.clear();
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t p = r.begin(); p < r.end(); ++p) {
+                const FanShape shape = shapeOf(fans.first(p), fans.last(p));
+                if (shape == FanShape::Cycle || !touched(std::uint32_t(p))) continue;
+                (shape == FanShape::Chain ? chains : bad).local().push_back(std::uint32_t(p));
             }
         });
-        bool anyPair = false;
-        for (const auto& local : pairs) {
-            for (std::uint32_t t : local) keep[t] = 0;
-            anyPair = anyPair || !local.empty();
-        }
-        if (anyPair) {
-            // Only a fan that held a pair changes, and such a fan was not one cycle or chain.
-            tbb::parallel_for(tbb::blocked_range<size_t>(0, nc, 256), [&](const tbb::blocked_range<size_t>& r) {
-                std::vector<FarEdge>& far = buffers.local();
-                for (size_t i = r.begin(); i < r.end(); ++i) {
-                    if (shapes[i] == FanShape::Other) judge(i, far);
+        auto gatherSorted = [](tbb::enumerable_thread_specific<std::vector<std::uint32_t>>& lists) {
+            std::vector<std::uint32_t> all;
+            for (const auto& local : lists) all.insert(all.end(), local.begin(), local.end());
+            std::sort(all.begin(), all.end());
+            return all;
+        };
+        chainPoints = gatherSorted(chains);
+        otherPoints = gatherSorted(bad);
+        otherShapes.assign(otherPoints.size(), FanShape::Other);
+        if (!otherPoints.empty()) {
+            if (!others) {
+                checkAllocation(saturatingMul(np, sizeof(std::atomic<std::uint32_t>)), what);
+                others.reset(new Fans<FanTriangle>(np, what));
+            }
+            // (Marked, they are the centres, in the same order.)
+            others->gather([&](auto&& mark) {
+                tbb::parallel_for(size_t(0), otherPoints.size(), [&](size_t j) { mark(otherPoints[j]); });
+            }, asMerged);
+            // Opposite pairs on the same three points: a face of the lattice at the isovalue with
+            // samples below on both sides. Before the merge no two triangles shared their three
+            // points, so such pairs are among the merged ones; each pair makes a fan of two
+            // triangles in the fans of its corners, which are then not one cycle or chain. The
+            // pairs are found at their lowest corner, among the triangles on the same three points:
+            // the k-th of one orientation is paired with the k-th of the other, in triangle order.
+            for (auto& local : pairs) local.clear();
+            tbb::parallel_for(tbb::blocked_range<size_t>(0, otherPoints.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+                auto& out = pairs.local();
+                struct Side {
+                    std::uint32_t lo, hi, triangle;
+                    bool odd;
+                    bool operator<(const Side& o) const
+                    {
+                        if (lo != o.lo) return lo < o.lo;
+                        if (hi != o.hi) return hi < o.hi;
+                        return triangle < o.triangle;
+                    }
+                };
+                std::vector<Side> sides;
+                for (size_t j = r.begin(); j < r.end(); ++j) {
+                    const std::uint32_t v = otherPoints[j];
+                    sides.clear();
+                    for (std::uint32_t k = others->begin(j); k < others->end(j); ++k) {
+                        const FanTriangle& f = others->around[k];
+                        if (f.a < v || f.b < v) continue;
+                        // (v, a, b) is a rotation of the triangle as stored; sorting its corners takes
+                        // an odd permutation when a > b.
+                        sides.push_back({std::min(f.a, f.b), std::max(f.a, f.b), f.triangle, f.a > f.b});
+                    }
+                    std::sort(sides.begin(), sides.end());
+                    for (size_t a0 = 0; a0 < sides.size();) {
+                        size_t b0 = a0 + 1;
+                        while (b0 < sides.size() && sides[b0].lo == sides[a0].lo && sides[b0].hi == sides[a0].hi) ++b0;
+                        for (size_t a = a0, b = a0; b0 - a0 > 1;) {
+                            while (a < b0 && sides[a].odd) ++a;
+                            while (b < b0 && !sides[b].odd) ++b;
+                            if (a == b0 || b == b0) break;
+                            out.push_back(sides[a++].triangle);
+                            out.push_back(sides[b++].triangle);
+                        }
+                        a0 = b0;
+                    }
                 }
             });
+            bool anyPair = false;
+            for (const auto& local : pairs) {
+                for (std::uint32_t t : local) keep[t] = 0;
+                anyPair = anyPair || !local.empty();
+            }
+            if (anyPair) {
+                // Only a fan that held a pair changes, and such a fan was not one cycle or chain.
+                tbb::parallel_for(tbb::blocked_range<size_t>(0, otherPoints.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+                    std::vector<FarEdge>& far = buffers.local();
+                    for (size_t j = r.begin(); j < r.end(); ++j) {
+                        otherFarEdges(j, far);
+                        otherShapes[j] = shapeOf(far.data(), far.data() + far.size());
+                    }
+                });
+            }
         }
         // Open fans: first learn whether their points (and their groups) lay on the boundary.
         std::vector<std::uint32_t> ask;
         std::vector<std::uint32_t> askGroups;
-        for (size_t i = 0; i < nc; ++i) {
-            if (shapes[i] != FanShape::Chain) continue;
-            const std::uint32_t v = fans.centres[i];
-            if (onBoundary[v] == kUnknown) ask.push_back(v);
-            const std::uint32_t g = groupOfPoint[v];
-            if (g != kNone && active[g] && groupOnBoundary[g] == kUnknown) askGroups.push_back(g);
+        auto boundaryOf = [&](std::uint32_t p) -> std::uint8_t { return onBoundary.empty() ? std::uint8_t(kUnknown) : onBoundary[p]; };
+        auto askAbout = [&](std::uint32_t v) {
+            if (boundaryOf(v) == kUnknown) ask.push_back(v);
+            const std::uint32_t g = into[v];
+            if (g != kNone && groupOnBoundary.count(g) == 0) askGroups.push_back(g);
+        };
+        for (std::uint32_t v : chainPoints) askAbout(v);
+        for (size_t j = 0; j < otherPoints.size(); ++j) {
+            if (otherShapes[j] == FanShape::Chain) askAbout(otherPoints[j]);
         }
         if (!askGroups.empty()) {
             // Their points, found by one scan of the points.
             std::sort(askGroups.begin(), askGroups.end());
             askGroups.erase(std::unique(askGroups.begin(), askGroups.end()), askGroups.end());
-            std::vector<std::uint8_t> wanted(ng, 0);
-            for (std::uint32_t g : askGroups) wanted[g] = membersOf.count(g) == 0;
-            for (size_t p = 0; p < np; ++p) {
-                const std::uint32_t g = groupOfPoint[p];
-                if (g != kNone && wanted[g]) membersOf[g].push_back(std::uint32_t(p));
+            std::vector<std::uint32_t> wanted;
+            for (std::uint32_t g : askGroups) {
+                if (membersOf.count(g) == 0) wanted.push_back(g);
+            }
+            if (!wanted.empty()) {
+                for (size_t p = 0; p < np; ++p) {
+                    const std::uint32_t g = into[p];
+                    if (g != kNone && std::binary_search(wanted.begin(), wanted.end(), g)) membersOf[g].push_back(std::uint32_t(p));
+                }
             }
             for (std::uint32_t g : askGroups) {
                 for (std::uint32_t p : membersOf[g]) {
-                    if (onBoundary[p] == kUnknown) ask.push_back(p);
+                    if (boundaryOf(p) == kUnknown) ask.push_back(p);
                 }
             }
         }
         if (!ask.empty()) {
             if (!madeFans) {
-                checkAllocation(saturatingMul(np, sizeof(std::atomic<std::uint32_t>)), what);
-                madeFans.reset(new Fans(np, what));
+                checkAllocation(saturatingMul(np, sizeof(std::atomic<std::uint32_t>) + 1), what);
+                madeFans.reset(new Fans<FarEdge>(np, what));
+                onBoundary = hugeVector<std::uint8_t>(np, kUnknown);
             }
             madeFans->gather([&](auto&& mark) {
                 tbb::parallel_for(size_t(0), ask.size(), [&](size_t i) { mark(ask[i]); });
             }, asMade);
             tbb::parallel_for(size_t(0), madeFans->centres.size(), [&](size_t i) {
-                std::vector<FarEdge>& far = buffers.local();
-                madeFans->farEdges(i, [](std::uint32_t) { return true; }, far);
-                onBoundary[madeFans->centres[i]] =
-                    !far.empty() && fanShape(far.data(), far.data() + far.size()) == FanShape::Chain ? kBoundary : kInterior;
+                FarEdge* first = madeFans->around.data() + madeFans->begin(i);
+                FarEdge* last = madeFans->around.data() + madeFans->end(i);
+                onBoundary[madeFans->centres[i]] = first != last && fanShape(first, last) == FanShape::Chain ? kBoundary : kInterior;
             });
             for (std::uint32_t v : ask) {
                 if (onBoundary[v] == kUnknown) onBoundary[v] = kInterior; // no triangle uses it
             }
             for (std::uint32_t g : askGroups) {
-                if (groupOnBoundary[g] != kUnknown) continue;
+                if (groupOnBoundary.count(g) != 0) continue;
                 bool any = false;
                 for (std::uint32_t p : membersOf[g]) any = any || onBoundary[p] == kBoundary;
-                groupOnBoundary[g] = any ? kBoundary : kInterior;
+                groupOnBoundary[g] = any;
             }
         }
+        // Undo the groups of the points merged into a failing point and of its fan's corners.
         for (auto& local : undone) local.clear();
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, nc, 256), [&](const tbb::blocked_range<size_t>& r) {
-            auto& out = undone.local();
-            std::vector<FarEdge>& far = buffers.local();
+        auto fails = [&](std::uint32_t v, FanShape shape) {
+            if (shape == FanShape::Cycle) return false;
+            if (shape == FanShape::Chain) {
+                // Open: fine where the surface had a boundary there already.
+                const std::uint32_t g = into[v];
+                if (boundaryOf(v) == kBoundary || (g != kNone && groupOnBoundary.at(g))) return false;
+            }
+            return true;
+        };
+        auto undoAround = [&](std::uint32_t v, const FarEdge* first, const FarEdge* last, std::vector<std::uint32_t>& out) {
+            auto undo = [&](std::uint32_t p) {
+                const std::uint32_t g = into[p];
+                if (g != kNone) out.push_back(g);
+            };
+            undo(v);
+            for (const FarEdge* e = first; e != last; ++e) {
+                undo(e->first);
+                undo(e->second);
+            }
+        };
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, chainPoints.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t i = r.begin(); i < r.end(); ++i) {
-                const FanShape shape = shapes[i];
-                if (shape == FanShape::Cycle) continue;
-                const std::uint32_t v = fans.centres[i];
-                if (shape == FanShape::Chain) {
-                    // Open: fine where the surface had a boundary there already.
-                    const std::uint32_t g = groupOfPoint[v];
-                    if (onBoundary[v] == kBoundary || (g != kNone && active[g] && groupOnBoundary[g] == kBoundary)) continue;
-                }
-                // Undo the groups of the points merged into this one and of its fan's corners.
-                auto undo = [&](std::uint32_t p) {
-                    const std::uint32_t g = groupOfPoint[p];
-                    if (g != kNone && active[g]) out.push_back(g);
-                };
-                undo(v);
-                fans.farEdges(i, kept, far);
-                for (const FarEdge& e : far) {
-                    undo(e.first);
-                    undo(e.second);
-                }
+                const std::uint32_t v = chainPoints[i];
+                if (fails(v, FanShape::Chain)) undoAround(v, fans.first(v), fans.last(v), undone.local());
             }
         });
-        bool failed = false;
-        for (const auto& local : undone) {
-            for (std::uint32_t g : local) {
-                failed = failed || active[g];
-                active[g] = 0;
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, otherPoints.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+            std::vector<FarEdge>& far = buffers.local();
+            for (size_t j = r.begin(); j < r.end(); ++j) {
+                if (!fails(otherPoints[j], otherShapes[j])) continue;
+                otherFarEdges(j, far);
+                undoAround(otherPoints[j], far.data(), far.data() + far.size(), undone.local());
             }
-        }
+        });
+        // The undone groups' points leave them, all at once, after every fan was judged.
+        bool failed = false;
+        for (const auto& local : undone) failed = failed || !local.empty();
         if (!failed) break;
+        if (undoing.empty()) undoing = hugeVector<std::uint8_t>(np, 0);
+        for (const auto& local : undone) {
+            for (std::uint32_t g : local) undoing[g] = 1;
+        }
+        auto leaving = [&](size_t p) { return into[p] != kNone && undoing[into[p]] != 0; };
+        const std::vector<std::uint32_t> leave = parallelPack(np, leaving);
+        for (std::uint32_t p : leave) undonePoints.emplace_back(into[p], p);
+        for (std::uint32_t p : leave) undoing[into[p]] = 0;
+        for (std::uint32_t p : leave) into[p] = kNone;
     }
-    fans = Fans(0, what);
     madeFans.reset();
 
-    // The points of the merges that stand go where the merge puts them; those of the undone ones
-    // to where apart() says (found by one scan of the points, in point order).
-    bool anyUndone = false;
-    for (size_t g = 0; g < ng; ++g) {
-        if (active[g]) {
-            st.mergedPoints += groups.size[g] - 1;
-            if (!groups.position.empty()) mesh.points[groups.first[g]] = groups.position[g];
-        } else {
-            anyUndone = true;
-            st.keptApart += groups.size[g] - 1;
-            if (trace) trace->undone.emplace_back(groups.first[g], groups.size[g] - 1);
-        }
-    }
-    if (anyUndone) {
-        std::vector<std::uint32_t> rank(ng, 0);
-        for (size_t p = 0; p < np; ++p) {
-            const std::uint32_t g = groupOfPoint[p];
-            if (g != kNone && !active[g]) mesh.points[p] = apart(g, rank[g]++, std::uint32_t(p));
+    // The points of the undone merges go where apart() says, in each group's point order.
+    if (!undonePoints.empty()) {
+        std::sort(undonePoints.begin(), undonePoints.end());
+        for (size_t i = 0; i < undonePoints.size();) {
+            size_t j = i + 1;
+            while (j < undonePoints.size() && undonePoints[j].first == undonePoints[i].first) ++j;
+            const std::uint32_t g = undonePoints[i].first;
+            for (size_t k = i; k < j; ++k) mesh.points[undonePoints[k].second] = apart(g, std::uint32_t(k - i), undonePoints[k].second);
+            st.keptApart += j - i - 1;
+            if (trace) trace->undone.emplace_back(g, std::uint32_t(j - i - 1));
+            i = j;
         }
     }
 
-    // Compact the points, then the triangles, keeping their order: first which points the kept
-    // triangles use and their new indices.
-    std::unique_ptr<std::atomic<std::uint8_t>[]> used(new std::atomic<std::uint8_t>[np]);
-    adviseHugePages(used.get(), np);
-    forEachIndex(np, [&](size_t p) { used[p].store(0, std::memory_order_relaxed); });
-    forEachIndex(nt, [&](size_t t) {
-        if (!keep[t]) return;
-        const openvdb::Vec3I tri = mergedTriangle(mesh.triangles[t]);
-        for (int k = 0; k < 3; ++k) used[tri[k]].store(1, std::memory_order_relaxed);
-    });
-    auto isUsed = [&](size_t p) { return used[p].load(std::memory_order_relaxed) != 0; };
+    // Compact the points, then the triangles, keeping their order. The points left are those
+    // with a triangle that stays, which the last round's fans say (without the opposite pairs);
+    // then the fans' table becomes their new indices.
+    Buffer<std::uint8_t> used;
+    used.allocate(np);
+    std::vector<FarEdge> far;
+    forEachIndex(np, [&](size_t p) { used[p] = fans.end(p) > fans.begin(p) ? 1 : 0; });
+    for (size_t j = 0; j < otherPoints.size(); ++j) {
+        otherFarEdges(j, far);
+        used[otherPoints[j]] = far.empty() ? 0 : 1;
+    }
+    others.reset();
+    std::unique_ptr<std::atomic<std::uint32_t>[]> index = fans.release();
+    st.mergedPoints = tbb::parallel_reduce(tbb::blocked_range<size_t>(0, np, 4096), std::uint64_t(0),
+        [&](const tbb::blocked_range<size_t>& r, std::uint64_t n) {
+            for (size_t p = r.begin(); p < r.end(); ++p) n += into[p] != kNone && into[p] != p ? 1 : 0;
+            return n;
+        },
+        std::plus<std::uint64_t>());
+    auto isUsed = [&](size_t p) { return used[p] != 0; };
     if (trace) {
         trace->compacted = true;
         trace->keptTriangles = parallelPack(nt, kept);
         trace->keptPoints = parallelPack(np, isUsed);
     }
-    Buffer<std::uint32_t> index; // the new index of each used point
-    index.allocate(np);
     const size_t keptPoints = compactInPlace(mesh.points, isUsed, [&](size_t p, size_t to) {
-        index[p] = std::uint32_t(to);
+        index[p].store(std::uint32_t(to), std::memory_order_relaxed);
         return mesh.points[p];
     });
-    used.reset();
     st.unusedPoints = np - keptPoints;
+    auto newIndex = [&](std::uint32_t p) { return index[p].load(std::memory_order_relaxed); };
     const size_t keptTriangles = compactInPlace(mesh.triangles, kept, [&](size_t t, size_t) {
         const openvdb::Vec3I tri = mergedTriangle(mesh.triangles[t]);
-        return openvdb::Vec3I(index[tri[0]], index[tri[1]], index[tri[2]]);
+        return openvdb::Vec3I(newIndex(tri[0]), newIndex(tri[1]), newIndex(tri[2]));
     });
     st.removedTriangles = nt - keptTriangles;
     return st;
@@ -576,30 +751,39 @@ SampleWeldStats weldPointsAtSamples(PolygonMesh& mesh, std::vector<SamplePoint>&
     if (trace) *trace = SampleWeldTrace();
     if (atSamples.empty()) return SampleWeldStats();
     tbb::parallel_sort(atSamples.begin(), atSamples.end());
-    // The samples with several points: each a group, of atSamples[begin[g], begin[g] + size[g]).
-    SampleGroups groups;
+    // The samples with several points, each a group of atSamples[begin[g], begin[g + 1]),
+    // represented by its lowest point.
     std::vector<size_t> begin;
     for (size_t i = 0; i < atSamples.size();) {
         size_t j = i + 1;
         while (j < atSamples.size() && atSamples[j].sample == atSamples[i].sample) ++j;
         if (j - i > 1) {
             begin.push_back(i);
-            groups.first.push_back(atSamples[i].point);
-            groups.size.push_back(std::uint32_t(j - i));
+            begin.push_back(j);
         }
         i = j;
     }
-    if (groups.first.empty()) return SampleWeldStats();
+    if (begin.empty()) return SampleWeldStats();
     const size_t np = mesh.points.size();
     checkAllocation(saturatingMul(np, sizeof(std::uint32_t)),
         "welding the points that lie on samples (" + std::to_string(np) + " points)");
-    groups.groupOfPoint = hugeVector<std::uint32_t>(np, kNone);
-    tbb::parallel_for(size_t(0), groups.first.size(), [&](size_t g) {
-        for (size_t k = begin[g]; k < begin[g] + groups.size[g]; ++k) groups.groupOfPoint[atSamples[k].point] = std::uint32_t(g);
+    SampleGroups groups;
+    groups.into = hugeVector<std::uint32_t>(np, kNone);
+    tbb::parallel_for(size_t(0), begin.size() / 2, [&](size_t g) {
+        const std::uint32_t representative = atSamples[begin[2 * g]].point;
+        for (size_t k = begin[2 * g]; k < begin[2 * g + 1]; ++k) groups.into[atSamples[k].point] = representative;
     });
-    // A group's points in ascending order are its records in order (sorted by sample, then point).
-    return weldSampleGroups(mesh, groups,
-        [&](std::uint32_t g, std::uint32_t rank, std::uint32_t) { return atSamples[begin[g] + rank].apart; }, trace);
+    // A group's points in ascending order are its records in order (sorted by sample, then point);
+    // its records are found from its representative when its merge is undone.
+    std::unordered_map<std::uint32_t, size_t> firstRecord;
+    return weldSampleGroups(mesh, std::move(groups),
+        [&](std::uint32_t representative, std::uint32_t rank, std::uint32_t) {
+            if (firstRecord.empty()) {
+                for (size_t g = 0; g < begin.size(); g += 2) firstRecord.emplace(atSamples[begin[g]].point, begin[g]);
+            }
+            return atSamples[firstRecord.at(representative) + rank].apart;
+        },
+        trace);
 }
 
 } // namespace detail

@@ -95,37 +95,38 @@ struct SampleWeldTrace {
     bool compacted = false;                   ///< false: nothing was removed or renumbered
     std::vector<std::uint32_t> keptPoints;    ///< each point left, by its old index, in order
     std::vector<std::uint32_t> keptTriangles; ///< each triangle left, by its old index, in order
-    /// Per merge undone: the first point of its sample (old index) and how many points it kept
-    /// apart (SampleWeldStats::keptApart counts them all).
+    /// Per merge undone: its representative (SampleGroups; old index) and how many points it kept
+    /// apart (SampleWeldStats::keptApart counts them all), by ascending representative.
     std::vector<std::pair<std::uint32_t, std::uint32_t>> undone;
 };
 
-/// The points to merge, one group per sample, as weldSampleGroups() takes them.
+/// The points to merge, one group per sample, as weldSampleGroups() takes them: each group's
+/// points merge into one of them, its representative, which stays where it is (the lowest point
+/// of a sample exactly at the isovalue; a warped sample's nearest crossing, already at the warped
+/// position).
 struct SampleGroups {
     static constexpr std::uint32_t kNone = ~std::uint32_t(0);
-    std::vector<std::uint32_t> groupOfPoint; ///< by point: its group, or kNone
-    std::vector<std::uint32_t> first;        ///< by group (in any fixed order): its lowest point, which stays
-    std::vector<std::uint32_t> size;         ///< by group: how many points it merges (at least 2)
-    /// By group: where the point that stays goes when the merge stands (snapping's warped
-    /// sample); empty when the points are there already (a sample exactly at the isovalue).
-    std::vector<openvdb::Vec3s> position;
+    /// By point: its group's representative (its own index for the representative), or kNone.
+    /// Every group has at least two points.
+    std::vector<std::uint32_t> into;
 };
 
-/// Where the point @a point, the @a rank-th lowest of group @a group, goes when its group's merge
-/// is undone (SamplePoint::apart).
-using KeptApartFn = std::function<openvdb::Vec3s(std::uint32_t group, std::uint32_t rank, std::uint32_t point)>;
+/// Where the point @a point, the @a rank-th lowest of the group of @a representative, goes when
+/// that group's merge is undone (SamplePoint::apart).
+using KeptApartFn = std::function<openvdb::Vec3s(std::uint32_t representative, std::uint32_t rank, std::uint32_t point)>;
 
-/// @brief Merge each group's points into its lowest one, drop the faces that became degenerate
-/// and the points left unused. A group's merge is undone when the triangles around a point it
-/// touches no longer form one fan (closed, or open where the extractor's surface already had a
-/// boundary there), so an oriented 2-manifold stays one, with its boundary (the check repeats
-/// until no merge fails); the points of an undone group go to @a apart. The mesh must hold
-/// triangles only (the extractor's output). Parallel (TBB), and the same mesh for any thread
+/// @brief Merge each group's points into its representative, drop the faces that became
+/// degenerate and the points left unused. A group's merge is undone when the triangles around a
+/// point it touches no longer form one fan (closed, or open where the extractor's surface already
+/// had a boundary there), so an oriented 2-manifold stays one, with its boundary (the check
+/// repeats until no merge fails); the points of an undone group go to @a apart. The mesh must
+/// hold triangles only (the extractor's output). Parallel (TBB), and the same mesh for any thread
 /// count; memory: a few words per point and per triangle, checked against the bound
 /// (MemoryBudget.h); nothing when there are no groups.
-/// @param trace  when given, gets what was kept (SampleWeldTrace)
+/// @param groups  consumed (the weld rewrites it as it undoes merges)
+/// @param trace   when given, gets what was kept (SampleWeldTrace)
 SampleWeldStats weldSampleGroups(
-    PolygonMesh& mesh, const SampleGroups& groups, const KeptApartFn& apart, SampleWeldTrace* trace = nullptr);
+    PolygonMesh& mesh, SampleGroups&& groups, const KeptApartFn& apart, SampleWeldTrace* trace = nullptr);
 
 /// @brief weldSampleGroups() on the samples of @a atSamples that hold several points (the lowest
 /// index stays; a sample's lone point is left as it is). @a atSamples is consumed (sorted).

@@ -1,0 +1,174 @@
+// The weld of warped samples' points (src/extract/SampleSnap.h, weldWarpedPoints()) on meshes
+// built by hand, where what each point's nearest crossing is can be chosen: which point a group
+// keeps, a warped sample with one point, and two warped samples at one position.
+#include <extract/SampleSnap.h>
+
+#include <bccvdb/analysis/MeshTopology.h>
+
+#include <gtest/gtest.h>
+
+#include <algorithm>
+#include <cmath>
+#include <set>
+#include <vector>
+
+using namespace bccvdb;
+using namespace bccvdb::detail;
+
+namespace {
+
+constexpr std::uint32_t kNone = SampleGroups::kNone;
+
+/// A regular octahedron, outward triangles: +x, -x, +y, -y, +z, -z.
+PolygonMesh octahedron()
+{
+    PolygonMesh m;
+    m.points = {{1, 0, 0}, {-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}};
+    m.triangles = {{0, 2, 4}, {2, 1, 4}, {1, 3, 4}, {3, 0, 4}, {2, 0, 5}, {1, 2, 5}, {3, 1, 5}, {0, 3, 5}};
+    return m;
+}
+
+/// A regular icosahedron (edge 2), outward triangles.
+PolygonMesh icosahedron()
+{
+    const float g = 0.5f * (1.0f + std::sqrt(5.0f));
+    PolygonMesh m;
+    for (float s : {-1.0f, 1.0f}) {
+        for (float t : {-g, g}) {
+            m.points.emplace_back(0.0f, s, t);
+            m.points.emplace_back(s, t, 0.0f);
+            m.points.emplace_back(t, 0.0f, s);
+        }
+    }
+    auto adjacent = [&](std::uint32_t a, std::uint32_t b) { return std::abs((m.points[a] - m.points[b]).length() - 2.0f) < 1e-3f; };
+    for (std::uint32_t a = 0; a < 12; ++a)
+        for (std::uint32_t b = a + 1; b < 12; ++b)
+            for (std::uint32_t c = b + 1; c < 12; ++c) {
+                if (!adjacent(a, b) || !adjacent(b, c) || !adjacent(a, c)) continue;
+                const openvdb::Vec3s n = (m.points[b] - m.points[a]).cross(m.points[c] - m.points[a]);
+                if (n.dot(m.points[a]) > 0) m.triangles.emplace_back(a, b, c);
+                else m.triangles.emplace_back(a, c, b);
+            }
+    return m;
+}
+
+std::uint32_t antipode(const PolygonMesh& m, std::uint32_t a)
+{
+    for (std::uint32_t p = 0; p < m.points.size(); ++p) {
+        if ((m.points[p] + m.points[a]).length() < 1e-5f) return p;
+    }
+    return kNone;
+}
+
+std::set<std::vector<float>> positions(const PolygonMesh& m)
+{
+    std::set<std::vector<float>> s;
+    for (const auto& p : m.points) s.insert({p.x(), p.y(), p.z()});
+    return s;
+}
+
+} // namespace
+
+TEST(WarpedWeld, AGroupKeepsItsNearestCrossingWhereItIs)
+{
+    // Points +x and +z go to +y's sample, whose nearest crossing is +y itself: the three merge
+    // into +y (not into +x, the lowest), and the octahedron becomes a closed tetrahedron.
+    PolygonMesh m = octahedron();
+    WarpTargets t;
+    t.nearest = {2, kNone, 2, kNone, 2, kNone};
+    const SampleWeldStats st = weldWarpedPoints(m, std::move(t));
+    EXPECT_EQ(st.mergedPoints, 2u);
+    EXPECT_EQ(st.keptApart, 0u);
+    ASSERT_EQ(m.points.size(), 4u);
+    ASSERT_EQ(m.triangles.size(), 4u);
+    EXPECT_EQ(positions(m), (std::set<std::vector<float>>{{-1, 0, 0}, {0, 1, 0}, {0, -1, 0}, {0, 0, -1}}));
+    // The merged point keeps its place among the others (the order of the extractor's points).
+    EXPECT_EQ(m.points[1], openvdb::Vec3s(0, 1, 0));
+    const MeshTopology topo = analyseMeshTopology(m);
+    EXPECT_TRUE(topo.closedManifold());
+    EXPECT_EQ(topo.eulerCharacteristic, 2);
+}
+
+TEST(WarpedWeld, AWarpedSampleWithOnePointChangesNothing)
+{
+    PolygonMesh m = octahedron();
+    const PolygonMesh before = m;
+    WarpTargets t;
+    t.nearest = {kNone, 1, kNone, kNone, kNone, kNone};
+    const SampleWeldStats st = weldWarpedPoints(m, std::move(t));
+    EXPECT_EQ(st.mergedPoints, 0u);
+    EXPECT_EQ(st.removedTriangles, 0u);
+    EXPECT_EQ(m.points, before.points);
+    EXPECT_EQ(m.triangles, before.triangles);
+}
+
+TEST(WarpedWeld, ANearestCrossingThatWentToAnotherWarpedSampleTakesItsGroupAlong)
+{
+    // +x goes to the sample whose nearest crossing is +y, and +y itself went to the sample whose
+    // nearest crossing is +z (a tie of float distances: the two samples lie at one position).
+    // All three become one point, +z: no two points are left at one position.
+    PolygonMesh m = octahedron();
+    WarpTargets t;
+    t.nearest = {2, kNone, 4, kNone, 4, kNone};
+    const SampleWeldStats st = weldWarpedPoints(m, std::move(t));
+    EXPECT_EQ(st.mergedPoints, 2u);
+    ASSERT_EQ(m.points.size(), 4u);
+    EXPECT_EQ(positions(m), (std::set<std::vector<float>>{{-1, 0, 0}, {0, -1, 0}, {0, 0, 1}, {0, 0, -1}}));
+    EXPECT_TRUE(analyseMeshTopology(m).closedManifold());
+}
+
+TEST(WarpedWeld, AMergeThatWouldPinchTheSurfaceIsUndoneAndItsPointsStay)
+{
+    // Two opposite corners of an icosahedron share no neighbour: merged, the surface would touch
+    // itself at one point (the fan around it two cycles), so the merge is undone and both stay
+    // where they were, but for a crossing exactly at its sample, which goes to its kept-apart
+    // place.
+    PolygonMesh m = icosahedron();
+    const PolygonMesh before = m;
+    ASSERT_EQ(m.triangles.size(), 20u);
+    const std::uint32_t a = 0, b = antipode(m, a);
+    WarpTargets t;
+    t.nearest.assign(m.points.size(), kNone);
+    t.nearest[a] = a;
+    t.nearest[b] = a;
+    t.exact = {{b, openvdb::Vec3s(0.5f, 0.5f, 0.5f)}};
+    const SampleWeldStats st = weldWarpedPoints(m, std::move(t));
+    EXPECT_EQ(st.mergedPoints, 0u);
+    EXPECT_EQ(st.keptApart, 1u);
+    EXPECT_EQ(m.triangles, before.triangles);
+    ASSERT_EQ(m.points.size(), before.points.size());
+    EXPECT_EQ(m.points[a], before.points[a]);
+    EXPECT_EQ(m.points[b], openvdb::Vec3s(0.5f, 0.5f, 0.5f));
+    for (std::uint32_t p = 0; p < m.points.size(); ++p) {
+        if (p != b) {
+            EXPECT_EQ(m.points[p], before.points[p]);
+        }
+    }
+}
+
+TEST(WarpedWeld, AMergeAcrossTwoTrianglesDropsThemAsAnOppositePairAndStands)
+{
+    // Two corners of an icosahedron with two neighbours in common: the two triangles on those
+    // neighbours become one pair of opposite orientations, which goes, and the rest is one fan:
+    // the merge stands and the surface stays a closed sphere, two triangles and a point fewer
+    // than the collapse of an edge would leave.
+    PolygonMesh m = icosahedron();
+    std::uint32_t b = kNone;
+    for (std::uint32_t p = 1; p < m.points.size() && b == kNone; ++p) {
+        const float d = (m.points[p] - m.points[0]).length();
+        if (d > 2.5f && d < 3.5f) b = p; // at two edges' distance, not opposite
+    }
+    ASSERT_NE(b, kNone);
+    WarpTargets t;
+    t.nearest.assign(m.points.size(), kNone);
+    t.nearest[0] = 0;
+    t.nearest[b] = 0;
+    const SampleWeldStats st = weldWarpedPoints(m, std::move(t));
+    EXPECT_EQ(st.mergedPoints, 1u);
+    EXPECT_EQ(st.keptApart, 0u);
+    EXPECT_EQ(m.points.size(), 11u);
+    EXPECT_EQ(m.triangles.size(), 18u);
+    const MeshTopology topo = analyseMeshTopology(m);
+    EXPECT_TRUE(topo.closedManifold());
+    EXPECT_EQ(topo.eulerCharacteristic, 2);
+}
