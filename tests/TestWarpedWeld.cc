@@ -89,15 +89,34 @@ TEST(WarpedWeld, AGroupKeepsItsNearestCrossingWhereItIs)
     EXPECT_EQ(topo.eulerCharacteristic, 2);
 }
 
-TEST(WarpedWeld, AWarpedSampleWithOnePointChangesNothing)
+TEST(WarpedWeld, AWarpedSampleWithOnePointIsNoGroup)
 {
-    PolygonMesh m = octahedron();
+    // A neighbour c of corner a is a warped sample whose only point is its nearest crossing, a
+    // crossing exactly at the sample. Beside it, a and its opposite corner b merge, which pinches
+    // the surface, so that merge is undone together with those of the corners around a: had c
+    // been made a group of its own, it would have been undone too and moved to its kept-apart
+    // place. It is no group, so it stays.
+    PolygonMesh m = icosahedron();
     const PolygonMesh before = m;
+    const std::uint32_t a = 0, b = antipode(m, a);
+    std::uint32_t c = kNone;
+    for (std::uint32_t p = 1; p < m.points.size() && c == kNone; ++p) {
+        if (std::abs((m.points[p] - m.points[a]).length() - 2.0f) < 1e-3f) c = p;
+    }
+    ASSERT_NE(c, kNone);
     WarpTargets t;
-    t.nearest = {kNone, 1, kNone, kNone, kNone, kNone};
-    const SampleWeldStats st = weldWarpedPoints(m, std::move(t));
+    t.nearest.assign(m.points.size(), kNone);
+    t.nearest[a] = a;
+    t.nearest[b] = a;
+    t.nearest[c] = c;
+    t.exact = {{c, openvdb::Vec3s(0.25f, 0.25f, 0.25f)}};
+    std::sort(t.exact.begin(), t.exact.end(), [](const WarpTargets::Apart& x, const WarpTargets::Apart& y) { return x.point < y.point; });
+    SampleWeldTrace trace;
+    const SampleWeldStats st = weldWarpedPoints(m, std::move(t), &trace);
     EXPECT_EQ(st.mergedPoints, 0u);
-    EXPECT_EQ(st.removedTriangles, 0u);
+    EXPECT_EQ(st.keptApart, 1u);
+    ASSERT_EQ(trace.undone.size(), 1u); // a's merge only
+    EXPECT_EQ(trace.undone[0].first, a);
     EXPECT_EQ(m.points, before.points);
     EXPECT_EQ(m.triangles, before.triangles);
 }

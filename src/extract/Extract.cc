@@ -325,6 +325,9 @@ struct Extractor {
     /// per thread.
     tbb::enumerable_thread_specific<std::vector<WarpTargets::Apart>> exactAtSample;
     std::uint32_t usedSlots = 0; ///< the edge slots the cells use (bit slot)
+    /// By lattice, which of a sample's 14 edges the cells use, in findWarp()'s bits (+x, -x, +y,
+    /// -y, +z, -z along the lattice's axis slots, then the 8 diagonal slots).
+    std::uint32_t usedEdgesOf[2] = {0, 0};
 
     // A region (Region.h, docs/regions.md): only the cells anchored in regionBox are counted
     // and generated. Without one (the whole volume) the passes run their kRegion = false
@@ -387,6 +390,12 @@ struct Extractor {
     {
         for (const FastCell& cell : cells) {
             for (const FastEdge& e : cell.edges) usedSlots |= 1u << e.slot;
+        }
+        for (int l = 0; l < 2; ++l) {
+            for (int n = 0; n < 14; ++n) {
+                const int slot = n < 6 ? (l == 0 ? 0 : 3) + n / 2 : n;
+                if (usedSlots >> slot & 1u) usedEdgesOf[l] |= 1u << n;
+            }
         }
     }
 
@@ -872,9 +881,8 @@ struct Extractor {
         int bestSlot = 0, bestX = 0, bestY = 0, bestZ = 0;
         // The edge in @a slot from the canonical sample (la; ax, ay, az) to (lb; bx, by, bz), which
         // ends at this sample at its canonical end (atA) or at the other.
+        // (Called only for the edges that cross, from the mask below.)
         auto consider = [&](int slot, int la, int ax, int ay, int az, int lb, int bx, int by, int bz, bool atA) {
-            if (!(usedSlots >> slot & 1)) return;
-            if ((atA ? isBelow(s, lb, bx, by, bz) : isBelow(s, la, ax, ay, az)) == below) return; // no crossing
             const float other = atA ? value(s, lb, bx, by, bz) : value(s, la, ax, ay, az);
             const float va = atA ? vs : other, vb = atA ? other : vs;
             const double tpar = (iso - double(va)) / (double(vb) - double(va));
@@ -899,17 +907,40 @@ struct Extractor {
                 bestZ = az;
             }
         };
+        // Which of the sample's 14 edges the cells use and cross (its other end on the other
+        // side), from the row masks: bit n for n < 6 the axis edges +x, -x, +y, -y, +z, -z, bit
+        // 6 + d the diagonal edge d (d = dx + 2 dy + 4 dz), so that only those are looked at.
+        const std::uint32_t* own = s.rows + l * kRows;
+        const std::uint32_t* diagonal = s.rows + (1 - l) * kRows;
+        auto row = [](const std::uint32_t* lattice, int rx, int ry) { return lattice[(rx + 2) * kExt + (ry + 2)]; };
+        const std::uint32_t column = row(own, x, y);
+        std::uint32_t others = (row(own, x + 1, y) >> (z + 2) & 1u) | (row(own, x - 1, y) >> (z + 2) & 1u) << 1 |
+                               (row(own, x, y + 1) >> (z + 2) & 1u) << 2 | (row(own, x, y - 1) >> (z + 2) & 1u) << 3 |
+                               (column >> (z + 3) & 1u) << 4 | (column >> (z + 1) & 1u) << 5;
+        for (int d = 0; d < 4 && (usedEdgesOf[l] >> 6) != 0; ++d) {
+            const int dx = d & 1, dy = d >> 1;
+            // A primary sample's diagonal neighbours are secondary samples at -d, a secondary
+            // sample's primary samples at +d (dz = 0 in bit 6 + d, dz = 1 in bit 10 + d).
+            const std::uint32_t r = l == 0 ? row(diagonal, x - dx, y - dy) : row(diagonal, x + dx, y + dy);
+            others |= (r >> (z + 2) & 1u) << (6 + d);
+            others |= ((l == 0 ? r >> (z + 1) : r >> (z + 3)) & 1u) << (10 + d);
+        }
         const int axisSlot = l == 0 ? 0 : 3;
-        consider(axisSlot + 0, l, x, y, z, l, x + 1, y, z, true);
-        consider(axisSlot + 0, l, x - 1, y, z, l, x, y, z, false);
-        consider(axisSlot + 1, l, x, y, z, l, x, y + 1, z, true);
-        consider(axisSlot + 1, l, x, y - 1, z, l, x, y, z, false);
-        consider(axisSlot + 2, l, x, y, z, l, x, y, z + 1, true);
-        consider(axisSlot + 2, l, x, y, z - 1, l, x, y, z, false);
-        for (int d = 0; d < 8; ++d) {
-            const int dx = d & 1, dy = (d >> 1) & 1, dz = (d >> 2) & 1;
-            if (l == 0) consider(6 + d, 0, x, y, z, 1, x - dx, y - dy, z - dz, true);
-            else consider(6 + d, 0, x + dx, y + dy, z + dz, 1, x, y, z, false);
+        for (std::uint32_t m = (below ? ~others : others) & usedEdgesOf[l] & 0x3FFFu; m != 0; m &= m - 1) {
+            const int n = lowestBit(m);
+            switch (n) {
+            case 0: consider(axisSlot + 0, l, x, y, z, l, x + 1, y, z, true); break;
+            case 1: consider(axisSlot + 0, l, x - 1, y, z, l, x, y, z, false); break;
+            case 2: consider(axisSlot + 1, l, x, y, z, l, x, y + 1, z, true); break;
+            case 3: consider(axisSlot + 1, l, x, y - 1, z, l, x, y, z, false); break;
+            case 4: consider(axisSlot + 2, l, x, y, z, l, x, y, z + 1, true); break;
+            case 5: consider(axisSlot + 2, l, x, y, z - 1, l, x, y, z, false); break;
+            default: {
+                const int d = n - 6, dx = d & 1, dy = (d >> 1) & 1, dz = (d >> 2) & 1;
+                if (l == 0) consider(6 + d, 0, x, y, z, 1, x - dx, y - dy, z - dz, true);
+                else consider(6 + d, 0, x + dx, y + dy, z + dz, 1, x, y, z, false);
+            }
+            }
         }
         if (out.nearest != kNoPoint) {
             out.position = crossingPosition(origin, edgeSamples(bestX, bestY, bestZ, bestSlot), bestT);

@@ -48,7 +48,8 @@ inline void addCellWork(ExtractionStats& sum, const ExtractionStats& part)
 struct MergedRegionKeys {
     std::vector<std::uint64_t> pointKeys;       ///< per point: its edge, ascending
     std::vector<std::uint64_t> triangleAnchors; ///< per triangle: its cell's anchor, non-decreasing
-    /// Per merge the weld undid: the key of its sample's first point, and the points kept apart.
+    /// Per merge the weld undid: the key of its representative (SampleGroups: the sample's first
+    /// point, or when snapping its nearest crossing), and the points kept apart.
     std::vector<std::pair<std::uint64_t, std::uint32_t>> keptApart;
 };
 

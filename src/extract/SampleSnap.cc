@@ -129,11 +129,14 @@ SampleWeldStats weldWarpedPoints(PolygonMesh& mesh, WarpTargets&& targets, Sampl
     {
         // (Resolved from the targets as they were, then written.)
         std::vector<std::pair<std::uint32_t, std::uint32_t>> resolved;
+        size_t n = 0;
+        for (const auto& local : chained) n += local.size();
+        resolved.reserve(n);
         for (const auto& local : chained) {
             for (std::uint32_t p : local) {
                 std::uint32_t r = nearest[p];
-                for (int step = 0; step < 64 && nearest[r] != r; ++step) r = nearest[r];
-                if (nearest[r] != r) r = kNone; // (no end: cannot happen, as the positions are one)
+                for (int step = 0; step < 64 && r != kNone && nearest[r] != r; ++step) r = nearest[r];
+                if (r != kNone && nearest[r] != r) r = kNone; // (no end found: left as it is made)
                 resolved.emplace_back(p, r);
             }
         }

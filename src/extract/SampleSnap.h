@@ -6,8 +6,9 @@
 // crossing, and from then on counts as lying on the isovalue: every crossing on an edge that
 // ends at it moves to that position, as the crossings at a sample exactly at the isovalue all
 // sit on the sample. An edge whose ends are both warped gives its crossing to the nearer one.
-// The sample weld (SampleWeld.h) then merges each warped sample's points into one and removes
-// the triangles that collapse, and puts back where they were the points of any merge it undoes.
+// The sample weld (SampleWeld.h) then merges each warped sample's points into its nearest
+// crossing and removes the triangles that collapse; the points of any merge it undoes stay
+// where they were made.
 // The whole volume's extraction applies the rule in its generate pass (Extract.cc: each block
 // decides the warps of the samples its points end at, from its window of values); the merge of
 // region meshes applies it to records of the crossings (snapPointsToSamples()). Both hand the

@@ -6,6 +6,8 @@
 
 #include <bccvdb/core/MemoryBudget.h>
 
+#include <openvdb/Exceptions.h>
+
 #include <tbb/enumerable_thread_specific.h>
 #include <tbb/parallel_for.h>
 #include <tbb/parallel_reduce.h>
@@ -152,6 +154,13 @@ struct FanTriangle {
     std::uint32_t a, b, triangle;
 };
 
+/// The fans' offsets are 32-bit: refuse a mesh whose fans have more triangle corners.
+[[noreturn]] inline void tooManyCorners(std::uint64_t corners)
+{
+    OPENVDB_THROW(openvdb::ValueError, "cannot weld the points that lie on samples: their fans have " +
+        std::to_string(corners) + " triangle corners, more than 32-bit offsets address");
+}
+
 /// The fan entry of triangle @a t, @a tri, at its corner @a k.
 template<typename Entry>
 Entry fanEntry(const openvdb::Vec3I& tri, int k, std::uint32_t t);
@@ -219,7 +228,7 @@ public:
             mEnd[i].store(std::uint32_t(total), std::memory_order_relaxed);
             total += n;
         }
-        if (total >= kNone) throw std::length_error("welding the points that lie on samples: too many triangles around them");
+        if (total >= kNone) tooManyCorners(total);
         if (around.size() < total) {
             // (Not zero-filled: the threads first touch what they write. Kept from round to round
             // while it is large enough.)
@@ -241,6 +250,14 @@ public:
     std::uint32_t begin(size_t i) const { return i == 0 ? 0 : mEnd[i - 1].load(std::memory_order_relaxed); }
     std::uint32_t end(size_t i) const { return mEnd[i].load(std::memory_order_relaxed); }
 
+    /// The per-point table the gathers use, every entry kNone between them (for a caller to reuse
+    /// its memory: the Fans can gather no more).
+    std::unique_ptr<std::atomic<std::uint32_t>[]> releasePointTable()
+    {
+        mPoints = 0;
+        return std::move(mSlot);
+    }
+
     std::vector<std::uint32_t> centres; ///< ascending
     Buffer<Entry> around;               ///< (possibly longer than the fans)
 
@@ -252,9 +269,9 @@ private:
 };
 
 /// The triangles around every point of a mesh, as far edges, gathered in parallel: point p's are
-/// around[begin(p), end(p)), in no particular order. (For the merged mesh, whose points nearly
-/// all lie where a merge changed something: gathering every point's fan costs less than finding
-/// those points first.)
+/// around[begin(p), end(p)), in no particular order. (For a merged mesh whose points nearly all
+/// lie where a merge changed something, as when snapping, gathering every point's fan costs less
+/// than finding those points first.)
 class PointFans
 {
 public:
@@ -289,7 +306,7 @@ public:
             offset[c + 1] = n;
         });
         for (size_t c = 0; c < chunks; ++c) offset[c + 1] += offset[c];
-        if (offset.back() >= kNone) throw std::length_error("welding the points that lie on samples: too many triangles");
+        if (offset.back() >= kNone) tooManyCorners(offset.back());
         tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
             std::uint64_t at = offset[c];
             for (size_t p = c * kChunk, e = std::min(mPoints, p + kChunk); p < e; ++p) {
@@ -383,13 +400,13 @@ SampleWeldStats weldSampleGroups(
     std::vector<std::uint32_t>& into = groups.into;
     const size_t np = mesh.points.size(), nt = mesh.triangles.size();
     if (into.size() != np) throw std::logic_error("weldSampleGroups: the groups are not the mesh's");
-    const bool anyGroup = tbb::parallel_reduce(tbb::blocked_range<size_t>(0, np, 1 << 14), false,
-        [&](const tbb::blocked_range<size_t>& r, bool any) {
-            for (size_t p = r.begin(); p < r.end() && !any; ++p) any = into[p] != kNone;
-            return any;
+    const size_t groupedPoints = tbb::parallel_reduce(tbb::blocked_range<size_t>(0, np, 1 << 14), size_t(0),
+        [&](const tbb::blocked_range<size_t>& r, size_t n) {
+            for (size_t p = r.begin(); p < r.end(); ++p) n += into[p] != kNone ? 1 : 0;
+            return n;
         },
-        [](bool a, bool b) { return a || b; });
-    if (!anyGroup) return st; // every sample's point was alone: nothing coincides
+        std::plus<size_t>());
+    if (groupedPoints == 0) return st; // every sample's point was alone: nothing coincides
     // The weld's tables are checked against the bound as their sizes become known: first those
     // per point (the end of its fan, then its new index; the trace's kept list; whether it is
     // used; whether it lay on the surface's boundary and whether its merge is being undone, when
@@ -436,9 +453,20 @@ SampleWeldStats weldSampleGroups(
     enum : std::uint8_t { kUnknown = 0, kInterior = 1, kBoundary = 2 };
     std::vector<std::uint8_t> onBoundary;                     // by point, once asked
     std::unordered_map<std::uint32_t, bool> groupOnBoundary; // by representative, once asked
-    // The fans of the merged mesh, as far edges, of every point; those that are not one cycle or
-    // chain are gathered again with their triangles (to find the opposite pairs among them).
-    PointFans fans(np, what);
+    // The fans of the merged mesh, as far edges: where most points are in groups (snapping), of
+    // every point (fan i is point i's); where few are (samples exactly at the isovalue, integer
+    // data), of the points a merge can change only, the corners of the triangles it changes
+    // (fan i is centre i's), marked first. Those that are not one cycle or chain are gathered
+    // again with their triangles (to find the opposite pairs among them).
+    const bool dense = groupedPoints >= np / 4;
+    std::unique_ptr<PointFans> everyFan;
+    std::unique_ptr<Fans<FarEdge>> centreFans;
+    if (dense) everyFan.reset(new PointFans(np, what));
+    else centreFans.reset(new Fans<FarEdge>(np, what));
+    auto fanCount = [&]() -> size_t { return dense ? np : centreFans->centres.size(); };
+    auto fanPoint = [&](size_t i) { return dense ? std::uint32_t(i) : centreFans->centres[i]; };
+    auto fanFirst = [&](size_t i) { return dense ? everyFan->first(i) : centreFans->around.data() + centreFans->begin(i); };
+    auto fanLast = [&](size_t i) { return dense ? everyFan->last(i) : centreFans->around.data() + centreFans->end(i); };
     std::unique_ptr<Fans<FanTriangle>> others;
     std::unique_ptr<Fans<FarEdge>> madeFans; // the fans as made, of the points asked about
     tbb::enumerable_thread_specific<std::vector<FarEdge>> buffers;
@@ -447,8 +475,9 @@ SampleWeldStats weldSampleGroups(
     // The points of the merges undone, with their representatives.
     std::vector<std::pair<std::uint32_t, std::uint32_t>> undonePoints;
     std::vector<std::uint8_t> undoing; // by point: whether it represents a merge undone this round
-    // The points whose fans are not one cycle (ascending), and what the fans are.
-    std::vector<std::uint32_t> chainPoints, otherPoints;
+    // The fans that are one chain, and the points whose fans are neither one cycle nor one chain
+    // (ascending), and what those are once their pairs are gone.
+    std::vector<std::uint32_t> chainFans, otherPoints;
     std::vector<FanShape> otherShapes; // by otherPoints, once their pairs are gone
     auto shapeOf = [](FarEdge* first, FarEdge* last) {
         return first == last ? FanShape::Cycle : fanShape(first, last); // (no fan: nothing to check)
@@ -471,38 +500,53 @@ SampleWeldStats weldSampleGroups(
 
     for (;;) {
         // Corners to their targets; a repeated corner collapses the triangle.
-        fans.gather([&](auto&& fn) {
-            forEachIndex(nt, [&](size_t t) {
-                const openvdb::Vec3I& made = mesh.triangles[t];
-                if (!grouped(made)) {
-                    keep[t] = 1;
-                    fn(made);
-                    return;
-                }
-                const openvdb::Vec3I tri = mergedTriangle(made);
-                keep[t] = !(tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]);
-                if (keep[t]) fn(tri);
+        auto decide = [&](size_t t, auto&& keptFn, auto&& groupedFn) {
+            const openvdb::Vec3I& made = mesh.triangles[t];
+            if (!grouped(made)) {
+                keep[t] = 1;
+                keptFn(made);
+                return;
+            }
+            const openvdb::Vec3I tri = mergedTriangle(made);
+            keep[t] = !(tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]);
+            if (keep[t]) keptFn(tri);
+            groupedFn(tri);
+        };
+        if (dense) {
+            everyFan->gather([&](auto&& fn) {
+                forEachIndex(nt, [&](size_t t) { decide(t, fn, [](const openvdb::Vec3I&) {}); });
             });
-        });
-        // Judge every fan. Only the points a merge touched can fail: a point whose fan holds no
-        // point of a group (and which is none) has its fan as the extractor made it, open only
-        // where the extractor's surface was. (Those are the points whose fans a merge can change:
-        // the corners of the triangles it changes that keep a triangle, as such a triangle, or
-        // one beside a collapsed one, holds the group's point.)
-        auto touched = [&](std::uint32_t p) {
-            if (into[p] != kNone) return true;
-            for (const FarEdge* e = fans.first(p); e != fans.last(p); ++e) {
+        } else {
+            centreFans->gather([&](auto&& mark) {
+                forEachIndex(nt, [&](size_t t) {
+                    decide(t, [](const openvdb::Vec3I&) {}, [&](const openvdb::Vec3I& tri) {
+                        for (int k = 0; k < 3; ++k) mark(tri[k]);
+                    });
+                });
+            }, asMerged);
+        }
+        // Judge every fan, but count as failing only those a merge touched: the point or one of
+        // its fan's corners is in a group. Where neither is, the fan is the extractor's less any
+        // triangles that collapsed, and undoing "its" groups would undo nothing (there are none
+        // among its point and corners), so its verdict changes nothing. (Every fan that did
+        // change and kept a triangle is touched: a kept triangle a merge changed, or one beside a
+        // collapsed one, holds a group's point.)
+        auto touched = [&](size_t i) {
+            if (into[fanPoint(i)] != kNone) return true;
+            for (const FarEdge* e = fanFirst(i); e != fanLast(i); ++e) {
                 if (into[e->first] != kNone || into[e->second] != kNone) return true;
             }
             return false;
         };
         for (auto& local : chains) local.clear();
         for (auto& local : bad) local.clear();
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, np, 4096), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t p = r.begin(); p < r.end(); ++p) {
-                const FanShape shape = shapeOf(fans.first(p), fans.last(p));
-                if (shape == FanShape::Cycle || !touched(std::uint32_t(p))) continue;
-                (shape == FanShape::Chain ? chains : bad).local().push_back(std::uint32_t(p));
+        // (Chains by fan, the others by point.)
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, fanCount(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i < r.end(); ++i) {
+                const FanShape shape = shapeOf(fanFirst(i), fanLast(i));
+                if (shape == FanShape::Cycle || !touched(i)) continue;
+                if (shape == FanShape::Chain) chains.local().push_back(std::uint32_t(i));
+                else bad.local().push_back(fanPoint(i));
             }
         });
         auto gatherSorted = [](tbb::enumerable_thread_specific<std::vector<std::uint32_t>>& lists) {
@@ -511,7 +555,7 @@ SampleWeldStats weldSampleGroups(
             std::sort(all.begin(), all.end());
             return all;
         };
-        chainPoints = gatherSorted(chains);
+        chainFans = gatherSorted(chains);
         otherPoints = gatherSorted(bad);
         otherShapes.assign(otherPoints.size(), FanShape::Other);
         if (!otherPoints.empty()) {
@@ -593,7 +637,7 @@ SampleWeldStats weldSampleGroups(
             const std::uint32_t g = into[v];
             if (g != kNone && groupOnBoundary.count(g) == 0) askGroups.push_back(g);
         };
-        for (std::uint32_t v : chainPoints) askAbout(v);
+        for (std::uint32_t i : chainFans) askAbout(fanPoint(i));
         for (size_t j = 0; j < otherPoints.size(); ++j) {
             if (otherShapes[j] == FanShape::Chain) askAbout(otherPoints[j]);
         }
@@ -663,10 +707,11 @@ SampleWeldStats weldSampleGroups(
                 undo(e->second);
             }
         };
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, chainPoints.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t i = r.begin(); i < r.end(); ++i) {
-                const std::uint32_t v = chainPoints[i];
-                if (fails(v, FanShape::Chain)) undoAround(v, fans.first(v), fans.last(v), undone.local());
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, chainFans.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t c = r.begin(); c < r.end(); ++c) {
+                const size_t i = chainFans[c];
+                const std::uint32_t v = fanPoint(i);
+                if (fails(v, FanShape::Chain)) undoAround(v, fanFirst(i), fanLast(i), undone.local());
             }
         });
         tbb::parallel_for(tbb::blocked_range<size_t>(0, otherPoints.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
@@ -708,25 +753,39 @@ SampleWeldStats weldSampleGroups(
     }
 
     // Compact the points, then the triangles, keeping their order. The points left are those
-    // with a triangle that stays, which the last round's fans say (without the opposite pairs);
-    // then the fans' table becomes their new indices.
+    // with a triangle that stays: with every point's fans, what the last round's fans say
+    // (without the opposite pairs), and the fans' table of ends becomes the points' new indices;
+    // with the centres' fans, the kept triangles' corners are marked in the centres' table
+    // (kNone until then).
     Buffer<std::uint8_t> used;
-    used.allocate(np);
-    std::vector<FarEdge> far;
-    forEachIndex(np, [&](size_t p) { used[p] = fans.end(p) > fans.begin(p) ? 1 : 0; });
-    for (size_t j = 0; j < otherPoints.size(); ++j) {
-        otherFarEdges(j, far);
-        used[otherPoints[j]] = far.empty() ? 0 : 1;
+    std::unique_ptr<std::atomic<std::uint32_t>[]> index;
+    if (dense) {
+        used.allocate(np);
+        std::vector<FarEdge> far;
+        forEachIndex(np, [&](size_t p) { used[p] = everyFan->end(p) > everyFan->begin(p) ? 1 : 0; });
+        for (size_t j = 0; j < otherPoints.size(); ++j) {
+            otherFarEdges(j, far);
+            used[otherPoints[j]] = far.empty() ? 0 : 1;
+        }
+        index = everyFan->release();
+    } else {
+        index = centreFans->releasePointTable();
+        forEachIndex(nt, [&](size_t t) {
+            if (!keep[t]) return;
+            const openvdb::Vec3I tri = mergedTriangle(mesh.triangles[t]);
+            for (int k = 0; k < 3; ++k) index[tri[k]].store(0, std::memory_order_relaxed);
+        });
     }
     others.reset();
-    std::unique_ptr<std::atomic<std::uint32_t>[]> index = fans.release();
+    everyFan.reset();
+    centreFans.reset();
     st.mergedPoints = tbb::parallel_reduce(tbb::blocked_range<size_t>(0, np, 4096), std::uint64_t(0),
         [&](const tbb::blocked_range<size_t>& r, std::uint64_t n) {
             for (size_t p = r.begin(); p < r.end(); ++p) n += into[p] != kNone && into[p] != p ? 1 : 0;
             return n;
         },
         std::plus<std::uint64_t>());
-    auto isUsed = [&](size_t p) { return used[p] != 0; };
+    auto isUsed = [&](size_t p) { return dense ? used[p] != 0 : index[p].load(std::memory_order_relaxed) != kNone; };
     if (trace) {
         trace->compacted = true;
         trace->keptTriangles = parallelPack(nt, kept);

@@ -12,8 +12,9 @@
 //   - points no triangle uses any more.
 // Where merging a sample's points would leave the surface around them other than a closed
 // 2-manifold (two sheets of the surface touching at a saddle exactly at the isovalue), that
-// sample's points stay apart: crossings that snapping moved go back to where they were, and
-// crossings exactly at the sample move a 1/1024 of their edge off it, so that no two coincide.
+// sample's points stay apart: crossings that snapping would have merged stay where they were
+// made, and crossings exactly at the sample move a 1/1024 of their edge off it, so that no two
+// coincide.
 // What is left keeps the order of the extractor's output (points and triangles are compacted,
 // not re-sorted), so the mesh is still the same for any thread count.
 #pragma once
@@ -69,7 +70,9 @@ inline openvdb::Vec3d samplePointIndexPosition(std::uint64_t key)
 
 /// What weldPointsAtSamples() did.
 struct SampleWeldStats {
-    std::uint64_t mergedPoints = 0;   ///< points replaced by another point on the same sample
+    /// Points replaced by another point on the same sample (when snapping, on the same warped
+    /// position: two warped samples at one position make one group).
+    std::uint64_t mergedPoints = 0;
     /// Points left apart from the one their sample's other points would have merged into,
     /// because merging them would have made the surface around them other than a closed
     /// 2-manifold (a saddle of the field exactly at the isovalue, where two sheets of the surface

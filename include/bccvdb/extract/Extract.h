@@ -151,7 +151,8 @@ struct ExtractionResult {
 /// @throw openvdb::ValueError for Method::MC, a non-finite isovalue, a NaN or infinite value
 ///        that the cells could read (any leaf voxel, active or not, any tile, or the background:
 ///        the message names one such sample), a leaf or active tile at an index of
-///        magnitude 2^19 − 24 or more on some axis, a mesh of more than 2^32 − 1 points, or a
+///        magnitude 2^19 − 24 or more on some axis, a mesh of more than 2^32 − 1 points, a weld
+///        (weldSamplePoints, snap) whose fans hold 2^32 − 1 or more triangle corners, or a
 ///        table or mesh that would not fit in memory: the count pass gives the exact triangle
 ///        and point counts, and the mesh is checked against the bound (checkAllocation in
 ///        MemoryBudget.h) before it is allocated, with those counts in the message.
