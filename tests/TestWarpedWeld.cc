@@ -191,3 +191,55 @@ TEST(WarpedWeld, AMergeAcrossTwoTrianglesDropsThemAsAnOppositePairAndStands)
     EXPECT_TRUE(topo.closedManifold());
     EXPECT_EQ(topo.eulerCharacteristic, 2);
 }
+
+TEST(WarpedWeld, AnOpenFanStaysWhereTheSurfaceHadABoundaryAndNotInside)
+{
+    // A 3 x 3 grid of points, a square of 8 triangles with a boundary. Merging the middle point
+    // into a neighbour on the boundary leaves that point an open fan where the surface was open
+    // already: the merge stands, and the square stays one disc. Merging two points far apart
+    // inside a larger grid would pinch the surface (the fan around the merged point two cycles):
+    // that merge is undone.
+    auto grid = [](int n) {
+        PolygonMesh m;
+        for (int j = 0; j < n; ++j)
+            for (int i = 0; i < n; ++i) m.points.emplace_back(float(i), float(j), 0.0f);
+        for (int j = 0; j + 1 < n; ++j)
+            for (int i = 0; i + 1 < n; ++i) {
+                const std::uint32_t a = std::uint32_t(j * n + i), b = a + 1, c = a + std::uint32_t(n), d = c + 1;
+                m.triangles.emplace_back(a, b, d);
+                m.triangles.emplace_back(a, d, c);
+            }
+        return m;
+    };
+    {
+        PolygonMesh m = grid(3);
+        WarpTargets t;
+        t.nearest.assign(9, kNone);
+        t.nearest[1] = 1; // the middle of the bottom side
+        t.nearest[4] = 1; // the middle
+        const SampleWeldStats st = weldWarpedPoints(m, std::move(t));
+        EXPECT_EQ(st.mergedPoints, 1u);
+        EXPECT_EQ(st.keptApart, 0u);
+        EXPECT_EQ(m.points.size(), 8u);
+        const MeshTopology topo = analyseMeshTopology(m);
+        EXPECT_EQ(topo.nonManifoldVertices, 0u);
+        EXPECT_EQ(topo.nonManifoldEdges, 0u);
+        EXPECT_TRUE(topo.orientationConsistent());
+        EXPECT_EQ(topo.components, 1u);
+        EXPECT_EQ(topo.eulerCharacteristic, 1); // a disc
+    }
+    {
+        // (1, 1) and (4, 4) of a 6 x 6 grid: no neighbour in common.
+        PolygonMesh m = grid(6);
+        const PolygonMesh before = m;
+        WarpTargets t;
+        t.nearest.assign(36, kNone);
+        t.nearest[7] = 7;
+        t.nearest[28] = 7;
+        const SampleWeldStats st = weldWarpedPoints(m, std::move(t));
+        EXPECT_EQ(st.mergedPoints, 0u);
+        EXPECT_EQ(st.keptApart, 1u);
+        EXPECT_EQ(m.points, before.points);
+        EXPECT_EQ(m.triangles, before.triangles);
+    }
+}
