@@ -9,7 +9,9 @@
 
 #include <algorithm>
 #include <cmath>
+#include <initializer_list>
 #include <set>
+#include <utility>
 #include <vector>
 
 using namespace bccvdb;
@@ -60,6 +62,16 @@ std::uint32_t antipode(const PolygonMesh& m, std::uint32_t a)
     return kNone;
 }
 
+/// Targets for a mesh of @a points points where each (p, q) of @a moves sends point p to the
+/// warped sample whose nearest crossing is q, and no other point moves.
+WarpTargets warpsTo(size_t points, std::initializer_list<std::pair<std::uint32_t, std::uint32_t>> moves)
+{
+    WarpTargets t;
+    t.nearest.assign(points, kNone);
+    for (const auto& m : moves) t.nearest[m.first] = m.second;
+    return t;
+}
+
 std::set<std::vector<float>> positions(const PolygonMesh& m)
 {
     std::set<std::vector<float>> s;
@@ -104,11 +116,7 @@ TEST(WarpedWeld, AWarpedSampleWithOnePointIsNoGroup)
         if (std::abs((m.points[p] - m.points[a]).length() - 2.0f) < 1e-3f) c = p;
     }
     ASSERT_NE(c, kNone);
-    WarpTargets t;
-    t.nearest.assign(m.points.size(), kNone);
-    t.nearest[a] = a;
-    t.nearest[b] = a;
-    t.nearest[c] = c;
+    WarpTargets t = warpsTo(m.points.size(), {{a, a}, {b, a}, {c, c}});
     t.exact = {{c, openvdb::Vec3s(0.25f, 0.25f, 0.25f)}};
     std::sort(t.exact.begin(), t.exact.end(), [](const WarpTargets::Apart& x, const WarpTargets::Apart& y) { return x.point < y.point; });
     SampleWeldTrace trace;
@@ -146,10 +154,7 @@ TEST(WarpedWeld, AMergeThatWouldPinchTheSurfaceIsUndoneAndItsPointsStay)
     const PolygonMesh before = m;
     ASSERT_EQ(m.triangles.size(), 20u);
     const std::uint32_t a = 0, b = antipode(m, a);
-    WarpTargets t;
-    t.nearest.assign(m.points.size(), kNone);
-    t.nearest[a] = a;
-    t.nearest[b] = a;
+    WarpTargets t = warpsTo(m.points.size(), {{a, a}, {b, a}});
     t.exact = {{b, openvdb::Vec3s(0.5f, 0.5f, 0.5f)}};
     const SampleWeldStats st = weldWarpedPoints(m, std::move(t));
     EXPECT_EQ(st.mergedPoints, 0u);
@@ -178,10 +183,7 @@ TEST(WarpedWeld, AMergeAcrossTwoTrianglesDropsThemAsAnOppositePairAndStands)
         if (d > 2.5f && d < 3.5f) b = p; // at two edges' distance, not opposite
     }
     ASSERT_NE(b, kNone);
-    WarpTargets t;
-    t.nearest.assign(m.points.size(), kNone);
-    t.nearest[0] = 0;
-    t.nearest[b] = 0;
+    WarpTargets t = warpsTo(m.points.size(), {{0, 0}, {b, 0}});
     const SampleWeldStats st = weldWarpedPoints(m, std::move(t));
     EXPECT_EQ(st.mergedPoints, 1u);
     EXPECT_EQ(st.keptApart, 0u);
@@ -213,10 +215,8 @@ TEST(WarpedWeld, AnOpenFanStaysWhereTheSurfaceHadABoundaryAndNotInside)
     };
     {
         PolygonMesh m = grid(3);
-        WarpTargets t;
-        t.nearest.assign(9, kNone);
-        t.nearest[1] = 1; // the middle of the bottom side
-        t.nearest[4] = 1; // the middle
+        // The middle of the bottom side, and the middle.
+        WarpTargets t = warpsTo(9, {{1, 1}, {4, 1}});
         const SampleWeldStats st = weldWarpedPoints(m, std::move(t));
         EXPECT_EQ(st.mergedPoints, 1u);
         EXPECT_EQ(st.keptApart, 0u);
@@ -232,10 +232,7 @@ TEST(WarpedWeld, AnOpenFanStaysWhereTheSurfaceHadABoundaryAndNotInside)
         // (1, 1) and (4, 4) of a 6 x 6 grid: no neighbour in common.
         PolygonMesh m = grid(6);
         const PolygonMesh before = m;
-        WarpTargets t;
-        t.nearest.assign(36, kNone);
-        t.nearest[7] = 7;
-        t.nearest[28] = 7;
+        WarpTargets t = warpsTo(36, {{7, 7}, {28, 7}});
         const SampleWeldStats st = weldWarpedPoints(m, std::move(t));
         EXPECT_EQ(st.mergedPoints, 0u);
         EXPECT_EQ(st.keptApart, 1u);

@@ -175,22 +175,27 @@ inline FanTriangle fanEntry<FanTriangle>(const openvdb::Vec3I& tri, int k, std::
     return {tri[(k + 1) % 3], tri[(k + 2) % 3], t};
 }
 
-/// The triangles around each of a set of points (the fan centres), gathered in parallel, as
-/// @a Entry (FarEdge or FanTriangle): centre i's are around[begin(i), end(i)), in no particular
-/// order (fanShape()'s verdict does not depend on it, and the opposite pairs are paired in
-/// triangle order).
+/// The triangles around a set of points (the fans' centres), gathered in parallel, as @a Entry
+/// (FarEdge or FanTriangle): fan i's are [first(i), last(i)), in no particular order
+/// (fanShape()'s verdict does not depend on it, and the opposite pairs are paired in triangle
+/// order). The centres are either named (gather()) or every point of the mesh (gatherEvery():
+/// for a merged mesh whose points nearly all lie where a merge changed something, as when
+/// snapping, gathering every point's fan costs less than finding those points first).
 template<typename Entry>
 class Fans
 {
 public:
-    /// @param what  what the memory is for, in the messages of the checks against the bound
-    Fans(size_t points, const std::string& what) : mSlot(new std::atomic<std::uint32_t>[points]), mWhat(what)
+    /// @param what        what the memory is for, in the messages of the checks against the bound
+    /// @param everyPoint  whether the fans are gathered by gatherEvery() (no table of centres)
+    Fans(size_t points, const std::string& what, bool everyPoint = false)
+        : mPoints(points), mEvery(everyPoint), mWhat(what)
     {
+        if (mEvery) return;
+        mSlot.reset(new std::atomic<std::uint32_t>[points]);
         adviseHugePages(mSlot.get(), points * sizeof(std::atomic<std::uint32_t>));
         tbb::parallel_for(tbb::blocked_range<size_t>(0, points, 1 << 14), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t p = r.begin(); p < r.end(); ++p) mSlot[p].store(kNone, std::memory_order_relaxed);
         });
-        mPoints = points;
     }
 
     /// Gather the fans of the points that @a forCentres names, over every triangle that
@@ -206,147 +211,99 @@ public:
         tbb::parallel_for(size_t(0), centres.size(), [&](size_t i) {
             mSlot[centres[i]].store(std::uint32_t(i), std::memory_order_relaxed);
         });
-        // Each centre's count, then its fill cursor, then the end of its triangles (one array,
-        // kept from round to round while it is large enough).
-        const size_t nc = centres.size();
-        if (mEndCapacity < nc) {
-            checkAllocation(saturatingMul(nc, sizeof(std::atomic<std::uint32_t>)), mWhat);
-            mEnd.reset(new std::atomic<std::uint32_t>[nc]);
-            adviseHugePages(mEnd.get(), nc * sizeof(std::atomic<std::uint32_t>));
-            mEndCapacity = nc;
+        build(centres.size(), [&](std::uint32_t p) { return mSlot[p].load(std::memory_order_relaxed); }, forAll);
+        tbb::parallel_for(size_t(0), centres.size(), [&](size_t i) {
+            mSlot[centres[i]].store(kNone, std::memory_order_relaxed);
+        });
+    }
+
+    /// Gather every point's fan (fan i is point i's) over the triangles that @a forAll visits,
+    /// as gather() takes it; it is called twice and must visit the same triangles both times.
+    template<typename AllFn>
+    void gatherEvery(const AllFn& forAll)
+    {
+        build(mPoints, [](std::uint32_t p) { return p; }, forAll);
+    }
+
+    size_t size() const { return mFans; }
+    std::uint32_t point(size_t i) const { return mEvery ? std::uint32_t(i) : centres[i]; }
+    std::uint32_t begin(size_t i) const { return i == 0 ? 0 : mEnd[i - 1].load(std::memory_order_relaxed); }
+    std::uint32_t end(size_t i) const { return mEnd[i].load(std::memory_order_relaxed); }
+    Entry* first(size_t i) { return around.data() + begin(i); }
+    Entry* last(size_t i) { return around.data() + end(i); }
+
+    /// The per-point table, for a caller to reuse its memory (the Fans can gather no more): with
+    /// named centres, every entry kNone; with every point's fans, the ends of the fans.
+    std::unique_ptr<std::atomic<std::uint32_t>[]> releasePointTable()
+    {
+        mPoints = 0;
+        return std::move(mEvery ? mEnd : mSlot);
+    }
+
+    std::vector<std::uint32_t> centres; ///< ascending (named centres only)
+    Buffer<Entry> around;               ///< (possibly longer than the fans)
+
+private:
+    /// The fans of @a fans centres, point p being centre slotOf(p) (kNone: none), over forAll's
+    /// triangles: each centre's count, then (a prefix over fixed chunks, in parallel) its fill
+    /// cursor, which the fill moves to the end of its triangles. The ends' table and the fans'
+    /// entries are kept from round to round while they are large enough.
+    template<typename SlotFn, typename AllFn>
+    void build(size_t fans, const SlotFn& slotOf, const AllFn& forAll)
+    {
+        if (mEndCapacity < fans) {
+            checkAllocation(saturatingMul(fans, sizeof(std::atomic<std::uint32_t>)), mWhat);
+            mEnd.reset(new std::atomic<std::uint32_t>[fans]);
+            adviseHugePages(mEnd.get(), fans * sizeof(std::atomic<std::uint32_t>));
+            mEndCapacity = fans;
         }
-        tbb::parallel_for(size_t(0), nc, [&](size_t i) { mEnd[i].store(0, std::memory_order_relaxed); });
+        constexpr size_t kChunk = 1 << 14;
+        const size_t chunks = (fans + kChunk - 1) / kChunk;
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, fans, kChunk), [&](const tbb::blocked_range<size_t>& r) {
+            for (size_t i = r.begin(); i < r.end(); ++i) mEnd[i].store(0, std::memory_order_relaxed);
+        });
         forAll([&](const openvdb::Vec3I& tri, std::uint32_t) {
             for (int k = 0; k < 3; ++k) {
-                const std::uint32_t s = mSlot[tri[k]].load(std::memory_order_relaxed);
+                const std::uint32_t s = slotOf(tri[k]);
                 if (s != kNone) mEnd[s].fetch_add(1, std::memory_order_relaxed);
             }
         });
-        std::uint64_t total = 0;
-        for (size_t i = 0; i < nc; ++i) {
-            const std::uint32_t n = mEnd[i].load(std::memory_order_relaxed);
-            mEnd[i].store(std::uint32_t(total), std::memory_order_relaxed);
-            total += n;
-        }
+        std::vector<std::uint64_t> offset(chunks + 1, 0);
+        tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+            std::uint64_t n = 0;
+            for (size_t i = c * kChunk, e = std::min(fans, i + kChunk); i < e; ++i) n += mEnd[i].load(std::memory_order_relaxed);
+            offset[c + 1] = n;
+        });
+        for (size_t c = 0; c < chunks; ++c) offset[c + 1] += offset[c];
+        const std::uint64_t total = offset.back();
         if (total >= kNone) tooManyCorners(total);
+        tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
+            std::uint64_t at = offset[c];
+            for (size_t i = c * kChunk, e = std::min(fans, i + kChunk); i < e; ++i) {
+                const std::uint32_t n = mEnd[i].load(std::memory_order_relaxed);
+                mEnd[i].store(std::uint32_t(at), std::memory_order_relaxed);
+                at += n;
+            }
+        });
         if (around.size() < total) {
-            // (Not zero-filled: the threads first touch what they write. Kept from round to round
-            // while it is large enough.)
+            // (Not zero-filled: the threads first touch what they write.)
             checkAllocation(saturatingMul(total, sizeof(Entry)), mWhat);
             around = Buffer<Entry>();
             around.allocate(size_t(total));
         }
         forAll([&](const openvdb::Vec3I& tri, std::uint32_t t) {
             for (int k = 0; k < 3; ++k) {
-                const std::uint32_t s = mSlot[tri[k]].load(std::memory_order_relaxed);
+                const std::uint32_t s = slotOf(tri[k]);
                 if (s != kNone) around[mEnd[s].fetch_add(1, std::memory_order_relaxed)] = fanEntry<Entry>(tri, k, t);
             }
         });
-        tbb::parallel_for(size_t(0), nc, [&](size_t i) {
-            mSlot[centres[i]].store(kNone, std::memory_order_relaxed);
-        });
+        mFans = fans;
     }
 
-    std::uint32_t begin(size_t i) const { return i == 0 ? 0 : mEnd[i - 1].load(std::memory_order_relaxed); }
-    std::uint32_t end(size_t i) const { return mEnd[i].load(std::memory_order_relaxed); }
-
-    /// The per-point table the gathers use, every entry kNone between them (for a caller to reuse
-    /// its memory: the Fans can gather no more).
-    std::unique_ptr<std::atomic<std::uint32_t>[]> releasePointTable()
-    {
-        mPoints = 0;
-        return std::move(mSlot);
-    }
-
-    std::vector<std::uint32_t> centres; ///< ascending
-    Buffer<Entry> around;               ///< (possibly longer than the fans)
-
-private:
-    std::unique_ptr<std::atomic<std::uint32_t>[]> mSlot; ///< each point's place among the centres
-    std::unique_ptr<std::atomic<std::uint32_t>[]> mEnd;  ///< by centre
-    size_t mPoints = 0, mEndCapacity = 0;
-    std::string mWhat;
-};
-
-/// The triangles around every point of a mesh, as far edges, gathered in parallel: point p's are
-/// around[begin(p), end(p)), in no particular order. (For a merged mesh whose points nearly all
-/// lie where a merge changed something, as when snapping, gathering every point's fan costs less
-/// than finding those points first.)
-class PointFans
-{
-public:
-    /// @param what  what the memory is for, in the messages of the checks against the bound
-    PointFans(size_t points, const std::string& what) : mPoints(points), mWhat(what)
-    {
-        checkAllocation(saturatingMul(points, sizeof(std::atomic<std::uint32_t>)), mWhat);
-        mEnd.reset(new std::atomic<std::uint32_t>[points]);
-        adviseHugePages(mEnd.get(), points * sizeof(std::atomic<std::uint32_t>));
-    }
-
-    /// Gather the fans of the triangles that @a forAll visits: it takes a function of a
-    /// triangle's corners and calls it on each, possibly in parallel, and must visit the same
-    /// triangles each of the two times it is called.
-    template<typename AllFn>
-    void gather(const AllFn& forAll)
-    {
-        constexpr size_t kChunk = 1 << 14;
-        const size_t chunks = (mPoints + kChunk - 1) / kChunk;
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, mPoints, kChunk), [&](const tbb::blocked_range<size_t>& r) {
-            for (size_t p = r.begin(); p < r.end(); ++p) mEnd[p].store(0, std::memory_order_relaxed);
-        });
-        forAll([&](const openvdb::Vec3I& tri) {
-            for (int k = 0; k < 3; ++k) mEnd[tri[k]].fetch_add(1, std::memory_order_relaxed);
-        });
-        // Each point's count becomes its fill cursor (a prefix over fixed chunks, in parallel),
-        // which the fill then moves to the end of its triangles.
-        std::vector<std::uint64_t> offset(chunks + 1, 0);
-        tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-            std::uint64_t n = 0;
-            for (size_t p = c * kChunk, e = std::min(mPoints, p + kChunk); p < e; ++p) n += mEnd[p].load(std::memory_order_relaxed);
-            offset[c + 1] = n;
-        });
-        for (size_t c = 0; c < chunks; ++c) offset[c + 1] += offset[c];
-        if (offset.back() >= kNone) tooManyCorners(offset.back());
-        tbb::parallel_for(size_t(0), chunks, [&](size_t c) {
-            std::uint64_t at = offset[c];
-            for (size_t p = c * kChunk, e = std::min(mPoints, p + kChunk); p < e; ++p) {
-                const std::uint32_t n = mEnd[p].load(std::memory_order_relaxed);
-                mEnd[p].store(std::uint32_t(at), std::memory_order_relaxed);
-                at += n;
-            }
-        });
-        if (around.size() < offset.back()) {
-            // (Not zero-filled: the threads first touch what they write. Kept from round to round
-            // while it is large enough.)
-            checkAllocation(saturatingMul(offset.back(), sizeof(FarEdge)), mWhat);
-            around = Buffer<FarEdge>();
-            around.allocate(size_t(offset.back()));
-        }
-        forAll([&](const openvdb::Vec3I& tri) {
-            for (int k = 0; k < 3; ++k) {
-                around[mEnd[tri[k]].fetch_add(1, std::memory_order_relaxed)] = fanEntry<FarEdge>(tri, k, 0);
-            }
-        });
-    }
-
-    std::uint32_t begin(size_t p) const { return p == 0 ? 0 : mEnd[p - 1].load(std::memory_order_relaxed); }
-    std::uint32_t end(size_t p) const { return mEnd[p].load(std::memory_order_relaxed); }
-    FarEdge* first(size_t p) { return around.data() + begin(p); }
-    FarEdge* last(size_t p) { return around.data() + end(p); }
-
-    /// The per-point table (for a caller to reuse its memory: the fans are gone).
-    std::unique_ptr<std::atomic<std::uint32_t>[]> release()
-    {
-        mPoints = 0;
-        around = Buffer<FarEdge>();
-        return std::move(mEnd);
-    }
-
-    Buffer<FarEdge> around; ///< (possibly longer than the fans)
-
-private:
-    std::unique_ptr<std::atomic<std::uint32_t>[]> mEnd; ///< by point
-    size_t mPoints = 0;
+    std::unique_ptr<std::atomic<std::uint32_t>[]> mSlot; ///< each point's place among named centres
+    std::unique_ptr<std::atomic<std::uint32_t>[]> mEnd;  ///< by fan
+    size_t mPoints = 0, mEndCapacity = 0, mFans = 0;
+    bool mEvery = false;
     std::string mWhat;
 };
 
@@ -459,14 +416,7 @@ SampleWeldStats weldSampleGroups(
     // (fan i is centre i's), marked first. Those that are not one cycle or chain are gathered
     // again with their triangles (to find the opposite pairs among them).
     const bool dense = groupedPoints >= np / 4;
-    std::unique_ptr<PointFans> everyFan;
-    std::unique_ptr<Fans<FarEdge>> centreFans;
-    if (dense) everyFan.reset(new PointFans(np, what));
-    else centreFans.reset(new Fans<FarEdge>(np, what));
-    auto fanCount = [&]() -> size_t { return dense ? np : centreFans->centres.size(); };
-    auto fanPoint = [&](size_t i) { return dense ? std::uint32_t(i) : centreFans->centres[i]; };
-    auto fanFirst = [&](size_t i) { return dense ? everyFan->first(i) : centreFans->around.data() + centreFans->begin(i); };
-    auto fanLast = [&](size_t i) { return dense ? everyFan->last(i) : centreFans->around.data() + centreFans->end(i); };
+    std::unique_ptr<Fans<FarEdge>> fans(new Fans<FarEdge>(np, what, dense));
     std::unique_ptr<Fans<FanTriangle>> others;
     std::unique_ptr<Fans<FarEdge>> madeFans; // the fans as made, of the points asked about
     tbb::enumerable_thread_specific<std::vector<FarEdge>> buffers;
@@ -485,9 +435,8 @@ SampleWeldStats weldSampleGroups(
     // The far edges of the triangles that stay around otherPoints[j] (cleared first).
     auto otherFarEdges = [&](size_t j, std::vector<FarEdge>& out) {
         out.clear();
-        for (std::uint32_t k = others->begin(j); k < others->end(j); ++k) {
-            const FanTriangle& f = others->around[k];
-            if (keep[f.triangle]) out.push_back({f.a, f.b});
+        for (const FanTriangle* f = others->first(j); f != others->last(j); ++f) {
+            if (keep[f->triangle]) out.push_back({f->a, f->b});
         }
     };
 
@@ -504,22 +453,22 @@ SampleWeldStats weldSampleGroups(
             const openvdb::Vec3I& made = mesh.triangles[t];
             if (!grouped(made)) {
                 keep[t] = 1;
-                keptFn(made);
+                keptFn(made, std::uint32_t(t));
                 return;
             }
             const openvdb::Vec3I tri = mergedTriangle(made);
             keep[t] = !(tri[0] == tri[1] || tri[1] == tri[2] || tri[0] == tri[2]);
-            if (keep[t]) keptFn(tri);
+            if (keep[t]) keptFn(tri, std::uint32_t(t));
             groupedFn(tri);
         };
         if (dense) {
-            everyFan->gather([&](auto&& fn) {
+            fans->gatherEvery([&](auto&& fn) {
                 forEachIndex(nt, [&](size_t t) { decide(t, fn, [](const openvdb::Vec3I&) {}); });
             });
         } else {
-            centreFans->gather([&](auto&& mark) {
+            fans->gather([&](auto&& mark) {
                 forEachIndex(nt, [&](size_t t) {
-                    decide(t, [](const openvdb::Vec3I&) {}, [&](const openvdb::Vec3I& tri) {
+                    decide(t, [](const openvdb::Vec3I&, std::uint32_t) {}, [&](const openvdb::Vec3I& tri) {
                         for (int k = 0; k < 3; ++k) mark(tri[k]);
                     });
                 });
@@ -532,8 +481,8 @@ SampleWeldStats weldSampleGroups(
         // change and kept a triangle is touched: a kept triangle a merge changed, or one beside a
         // collapsed one, holds a group's point.)
         auto touched = [&](size_t i) {
-            if (into[fanPoint(i)] != kNone) return true;
-            for (const FarEdge* e = fanFirst(i); e != fanLast(i); ++e) {
+            if (into[fans->point(i)] != kNone) return true;
+            for (const FarEdge* e = fans->first(i); e != fans->last(i); ++e) {
                 if (into[e->first] != kNone || into[e->second] != kNone) return true;
             }
             return false;
@@ -541,12 +490,12 @@ SampleWeldStats weldSampleGroups(
         for (auto& local : chains) local.clear();
         for (auto& local : bad) local.clear();
         // (Chains by fan, the others by point.)
-        tbb::parallel_for(tbb::blocked_range<size_t>(0, fanCount(), 4096), [&](const tbb::blocked_range<size_t>& r) {
+        tbb::parallel_for(tbb::blocked_range<size_t>(0, fans->size(), 4096), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t i = r.begin(); i < r.end(); ++i) {
-                const FanShape shape = shapeOf(fanFirst(i), fanLast(i));
+                const FanShape shape = shapeOf(fans->first(i), fans->last(i));
                 if (shape == FanShape::Cycle || !touched(i)) continue;
                 if (shape == FanShape::Chain) chains.local().push_back(std::uint32_t(i));
-                else bad.local().push_back(fanPoint(i));
+                else bad.local().push_back(fans->point(i));
             }
         });
         auto gatherSorted = [](tbb::enumerable_thread_specific<std::vector<std::uint32_t>>& lists) {
@@ -590,12 +539,11 @@ SampleWeldStats weldSampleGroups(
                 for (size_t j = r.begin(); j < r.end(); ++j) {
                     const std::uint32_t v = otherPoints[j];
                     sides.clear();
-                    for (std::uint32_t k = others->begin(j); k < others->end(j); ++k) {
-                        const FanTriangle& f = others->around[k];
-                        if (f.a < v || f.b < v) continue;
+                    for (const FanTriangle* f = others->first(j); f != others->last(j); ++f) {
+                        if (f->a < v || f->b < v) continue;
                         // (v, a, b) is a rotation of the triangle as stored; sorting its corners takes
                         // an odd permutation when a > b.
-                        sides.push_back({std::min(f.a, f.b), std::max(f.a, f.b), f.triangle, f.a > f.b});
+                        sides.push_back({std::min(f->a, f->b), std::max(f->a, f->b), f->triangle, f->a > f->b});
                     }
                     std::sort(sides.begin(), sides.end());
                     for (size_t a0 = 0; a0 < sides.size();) {
@@ -637,7 +585,7 @@ SampleWeldStats weldSampleGroups(
             const std::uint32_t g = into[v];
             if (g != kNone && groupOnBoundary.count(g) == 0) askGroups.push_back(g);
         };
-        for (std::uint32_t i : chainFans) askAbout(fanPoint(i));
+        for (std::uint32_t i : chainFans) askAbout(fans->point(i));
         for (size_t j = 0; j < otherPoints.size(); ++j) {
             if (otherShapes[j] == FanShape::Chain) askAbout(otherPoints[j]);
         }
@@ -670,10 +618,10 @@ SampleWeldStats weldSampleGroups(
             madeFans->gather([&](auto&& mark) {
                 tbb::parallel_for(size_t(0), ask.size(), [&](size_t i) { mark(ask[i]); });
             }, asMade);
-            tbb::parallel_for(size_t(0), madeFans->centres.size(), [&](size_t i) {
-                FarEdge* first = madeFans->around.data() + madeFans->begin(i);
-                FarEdge* last = madeFans->around.data() + madeFans->end(i);
-                onBoundary[madeFans->centres[i]] = first != last && fanShape(first, last) == FanShape::Chain ? kBoundary : kInterior;
+            tbb::parallel_for(size_t(0), madeFans->size(), [&](size_t i) {
+                FarEdge* first = madeFans->first(i);
+                FarEdge* last = madeFans->last(i);
+                onBoundary[madeFans->point(i)] = first != last && fanShape(first, last) == FanShape::Chain ? kBoundary : kInterior;
             });
             for (std::uint32_t v : ask) {
                 if (onBoundary[v] == kUnknown) onBoundary[v] = kInterior; // no triangle uses it
@@ -710,8 +658,8 @@ SampleWeldStats weldSampleGroups(
         tbb::parallel_for(tbb::blocked_range<size_t>(0, chainFans.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
             for (size_t c = r.begin(); c < r.end(); ++c) {
                 const size_t i = chainFans[c];
-                const std::uint32_t v = fanPoint(i);
-                if (fails(v, FanShape::Chain)) undoAround(v, fanFirst(i), fanLast(i), undone.local());
+                const std::uint32_t v = fans->point(i);
+                if (fails(v, FanShape::Chain)) undoAround(v, fans->first(i), fans->last(i), undone.local());
             }
         });
         tbb::parallel_for(tbb::blocked_range<size_t>(0, otherPoints.size(), 256), [&](const tbb::blocked_range<size_t>& r) {
@@ -758,18 +706,17 @@ SampleWeldStats weldSampleGroups(
     // with the centres' fans, the kept triangles' corners are marked in the centres' table
     // (kNone until then).
     Buffer<std::uint8_t> used;
-    std::unique_ptr<std::atomic<std::uint32_t>[]> index;
     if (dense) {
         used.allocate(np);
         std::vector<FarEdge> far;
-        forEachIndex(np, [&](size_t p) { used[p] = everyFan->end(p) > everyFan->begin(p) ? 1 : 0; });
+        forEachIndex(np, [&](size_t p) { used[p] = fans->end(p) > fans->begin(p) ? 1 : 0; });
         for (size_t j = 0; j < otherPoints.size(); ++j) {
             otherFarEdges(j, far);
             used[otherPoints[j]] = far.empty() ? 0 : 1;
         }
-        index = everyFan->release();
-    } else {
-        index = centreFans->releasePointTable();
+    }
+    const std::unique_ptr<std::atomic<std::uint32_t>[]> index = fans->releasePointTable();
+    if (!dense) {
         forEachIndex(nt, [&](size_t t) {
             if (!keep[t]) return;
             const openvdb::Vec3I tri = mergedTriangle(mesh.triangles[t]);
@@ -777,8 +724,7 @@ SampleWeldStats weldSampleGroups(
         });
     }
     others.reset();
-    everyFan.reset();
-    centreFans.reset();
+    fans.reset();
     st.mergedPoints = tbb::parallel_reduce(tbb::blocked_range<size_t>(0, np, 4096), std::uint64_t(0),
         [&](const tbb::blocked_range<size_t>& r, std::uint64_t n) {
             for (size_t p = r.begin(); p < r.end(); ++p) n += into[p] != kNone && into[p] != p ? 1 : 0;
